@@ -1,0 +1,28 @@
+"""spherectl: modelling and robust nonlinear / fuzzy control of 3-DOF spherical motors.
+
+Built on python-control: the plant and every controller part are
+``control.NonlinearIOSystem`` blocks with named signals, wired with
+``control.interconnect``; their math lives once, in vectorised NumPy kernels
+that the fast simulators call directly.
+
+Conventions: ``q = (alpha, beta, gamma)`` intrinsic X-Y-Z Euler angles,
+``tau`` the generalised torque in Euler coordinates, tracking error
+``e = q_d - q``, sliding surface ``S = edot + lambda e``. SI units, radians.
+"""
+from ._validation import SingularOrientationError
+from .motor import (
+    MotorParams, spherical_motor, linearize_plant,
+    rotation_matrix, euler_from_matrix, shaft_direction, euler_from_pointing,
+    forward_dynamics, inverse_dynamics, inertia_matrix, kinetic_energy, angular_momentum,
+    generalized_from_stator_torque, generalized_from_body_torque, stator_from_generalized_torque,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "SingularOrientationError",
+    "MotorParams", "spherical_motor", "linearize_plant",
+    "rotation_matrix", "euler_from_matrix", "shaft_direction", "euler_from_pointing",
+    "forward_dynamics", "inverse_dynamics", "inertia_matrix", "kinetic_energy", "angular_momentum",
+    "generalized_from_stator_torque", "generalized_from_body_torque", "stator_from_generalized_torque",
+]

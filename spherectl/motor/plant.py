@@ -1,0 +1,148 @@
+"""The spherical-motor plant as a python-control ``NonlinearIOSystem``."""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import control
+import numpy as np
+
+from .._validation import check_positive
+from ..blocks import Kernel, make_block, signal_names
+from .dynamics import _forward
+from .kinematics import SINGULAR_COS
+from .params import MotorParams, ParamBatch, coefficients
+
+__all__ = ["spherical_motor", "MotorKernel", "linearize_plant", "STATE_NAMES"]
+
+STATE_NAMES = ["alpha", "beta", "gamma", "alpha_dot", "beta_dot", "gamma_dot"]
+
+
+@dataclasses.dataclass(frozen=True)
+class MotorKernel(Kernel):
+    """Math of the plant block: ``x = (q, qdot)``, ``u = tau`` (or ``(tau, d)``).
+
+    Continuous (``dt == 0``): ``update`` returns ``(qdot, qdd)``. Sampled
+    (``dt > 0``): ``update`` returns the state after one zero-order-hold
+    step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
+    """
+
+    params: Any  # MotorParams or ParamBatch
+    dt: float = 0.0
+    substeps: int = 4
+    disturbance: bool = False
+    tol: float = SINGULAR_COS
+
+    nstates = 6
+    feedthrough = False
+
+    def deriv(self, x, tau):
+        """``d/dt (q, qdot)`` for applied generalised torque ``tau``."""
+        qdd = _forward(x[..., :3], x[..., 3:], tau, coefficients(self.params), tol=self.tol)
+        return np.concatenate([x[..., 3:], qdd], -1)
+
+    def torque(self, u):
+        return u[..., :3] + u[..., 3:6] if self.disturbance else u[..., :3]
+
+    def update(self, t, x, u):
+        tau = self.torque(u)
+        if not self.dt:
+            return self.deriv(x, tau)
+        h = self.dt / self.substeps
+        f = self.deriv
+        for _ in range(self.substeps):
+            k1 = f(x, tau)
+            k2 = f(x + 0.5 * h * k1, tau)
+            k3 = f(x + 0.5 * h * k2, tau)
+            k4 = f(x + h * k3, tau)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x
+
+    def output(self, t, x, u):
+        return np.array(x, dtype=float, copy=True)
+
+
+def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=4):
+    """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
+
+    States ``alpha, beta, gamma, alpha_dot, beta_dot, gamma_dot``; inputs
+    ``tau[0..2]`` (generalised Euler torque, N m) plus ``d[0..2]`` (a torque
+    disturbance added to ``tau``) when ``disturbance=True``; outputs
+    ``q[0..2]`` (rad) and ``qdot[0..2]`` (rad/s).
+
+    Parameters
+    ----------
+    params : MotorParams, optional
+        Rotor parameters (default :meth:`MotorParams.default`). They are held
+        by the block's kernel, not in python-control's ``params`` namespace.
+    name : str
+        System name used by ``interconnect``.
+    disturbance : bool
+        Add the ``d[0..2]`` input.
+    dt : float
+        0 for continuous time; ``dt > 0`` gives the same plant discretised
+        for sampled-data loops (zero-order hold on the input over one
+        sample, ``substeps`` RK4 steps).
+    substeps : int
+        RK4 steps per sample when ``dt > 0``.
+
+    Examples
+    --------
+    >>> import numpy as np, control
+    >>> from spherectl import spherical_motor
+    >>> plant = spherical_motor()
+    >>> plant.input_labels
+    ['tau[0]', 'tau[1]', 'tau[2]']
+    >>> resp = control.input_output_response(plant, [0, 0.1], U=0, X0=[0, 0, 0, 1, 0, 0])
+    >>> float(resp.outputs[0, -1]) > 0
+    True
+    """
+    if params is None:
+        params = MotorParams.default()
+    if not isinstance(params, (MotorParams, ParamBatch)):
+        raise TypeError(f"params must be a MotorParams, got {type(params).__name__}")
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or dt < 0 or not np.isfinite(dt):
+        raise ValueError(f"dt must be 0 (continuous) or a positive finite sample time in seconds, got {dt!r}")
+    if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance))
+    inputs = ["tau", "d"] if disturbance else ["tau"]
+    return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)
+
+
+def linearize_plant(plant, q0, qdot0=(0.0, 0.0, 0.0), tau0=None, *, name=None):
+    """Linearise the plant about an orientation and rate, keeping signal names.
+
+    By default ``tau0`` is the torque that holds the operating point
+    (zero acceleration, from the inverse dynamics), so ``(x0, u0)`` is an
+    equilibrium of the state trajectory tangent: for ``qdot0 != 0`` the
+    linearisation is about a moving point and ``A x0 + B u0 != 0`` in general.
+
+    Returns
+    -------
+    control.StateSpace
+        With states, inputs and outputs named as in the plant.
+
+    Examples
+    --------
+    >>> from spherectl import spherical_motor
+    >>> lin = linearize_plant(spherical_motor(), [0.2, 0.1, 0.0])
+    >>> lin.nstates, lin.input_labels[0]
+    (6, 'tau[0]')
+    """
+    from .dynamics import inverse_dynamics
+
+    kern = getattr(plant, "kernel", None)
+    if not isinstance(kern, MotorKernel):
+        raise TypeError("plant must be a block made by spherical_motor()")
+    if kern.dt:
+        raise ValueError("linearize_plant needs the continuous plant (dt=0)")
+    q0 = np.asarray(q0, float)
+    qdot0 = np.asarray(qdot0, float)
+    if q0.shape != (3,) or qdot0.shape != (3,):
+        raise ValueError("q0 and qdot0 must have 3 entries each")
+    if tau0 is None:
+        tau0 = inverse_dynamics(q0, qdot0, np.zeros(3), kern.params)
+    u0 = np.concatenate([tau0, np.zeros(3)]) if kern.disturbance else np.asarray(tau0, float)
+    x0 = np.concatenate([q0, qdot0])
+    return control.linearize(plant, x0, u0, name=name or f"{plant.name}_lin", copy_names=True)

@@ -15,14 +15,27 @@ from .motor import (
     rotation_matrix, euler_from_matrix, shaft_direction, euler_from_pointing,
     forward_dynamics, inverse_dynamics, inertia_matrix, kinetic_energy, angular_momentum,
     generalized_from_stator_torque, generalized_from_body_torque, stator_from_generalized_torque,
+    ActuatorLayout, TorqueProfile, torque_matrix, allocate_currents, AllocationResult, RankDeficientWarning,
+    capability_radius, torque_capability, CapabilityMap, torque_model_block, current_allocator, actuator_chain,
 )
+from .motor import condition_number as torque_condition_number
+
+from . import controllers, fuzzy, signals
+from .signals import references
+from .controllers import Controller, controller, PRESETS
+from .loops import closed_loop, replace_block
+from .sim.simulate import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "SingularOrientationError",
+    "SingularOrientationError", "controllers", "fuzzy", "signals", "references",
+    "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "simulate",
     "MotorParams", "spherical_motor", "linearize_plant",
     "rotation_matrix", "euler_from_matrix", "shaft_direction", "euler_from_pointing",
     "forward_dynamics", "inverse_dynamics", "inertia_matrix", "kinetic_energy", "angular_momentum",
     "generalized_from_stator_torque", "generalized_from_body_torque", "stator_from_generalized_torque",
+    "ActuatorLayout", "TorqueProfile", "torque_matrix", "allocate_currents", "AllocationResult",
+    "RankDeficientWarning", "capability_radius", "torque_capability", "CapabilityMap", "torque_model_block",
+    "current_allocator", "actuator_chain", "torque_condition_number",
 ]

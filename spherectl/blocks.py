@@ -81,7 +81,9 @@ class KernelSystem(control.NonlinearIOSystem):
             raise TypeError(f"kernel must be a spherectl Kernel, got {type(kernel).__name__}")
         self.kernel = kernel
         nx = kernel.nstates
-        if states is None:
+        if nx == 0:
+            states = None  # python-control: no update function means no states
+        elif states is None:
             states = nx
         upd = (lambda t, x, u, params: kernel.update(t, x, u)) if nx else None
         out = lambda t, x, u, params: kernel.output(t, x, u)  # noqa: E731

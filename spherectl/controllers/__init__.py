@@ -1,0 +1,16 @@
+"""Controller blocks (each a python-control IO system) and named presets."""
+from .surface import tracking_error, filtered_derivative, sliding_surface
+from .model_based import model_equivalent, computed_torque
+from .switching import switching_law, modified_pd_switching, LAWS
+from .fuzzy_equivalent import fuzzy_equivalent, fuzzy_gains
+from .adaptive import adaptive_switching
+from .pid import pid
+from .junctions import torque_sum, torque_saturation, zero_torque
+from .presets import Controller, controller, PRESETS, DEFAULT_GAINS
+
+__all__ = [
+    "tracking_error", "filtered_derivative", "sliding_surface", "model_equivalent", "computed_torque",
+    "switching_law", "modified_pd_switching", "LAWS", "fuzzy_equivalent", "fuzzy_gains",
+    "adaptive_switching", "pid", "torque_sum", "torque_saturation", "zero_torque", "Controller", "controller",
+    "PRESETS", "DEFAULT_GAINS",
+]

@@ -11,6 +11,9 @@ from .dynamics import (
     potential_energy, angular_momentum,
 )
 from .plant import spherical_motor, linearize_plant, MotorKernel, STATE_NAMES
+from .torque import *  # noqa: F401,F403  (torque model, allocation, capability)
+from .torque import __all__ as _torque_all
+from .torque_blocks import torque_model_block, current_allocator, actuator_chain, TorqueModelKernel, AllocatorKernel
 
 __all__ = [
     "MotorParams", "ParamBatch", "steel_rotor_inertia",
@@ -21,4 +24,6 @@ __all__ = [
     "gravity_torque", "bias_torque", "forward_dynamics", "inverse_dynamics", "kinetic_energy",
     "potential_energy", "angular_momentum",
     "spherical_motor", "linearize_plant", "MotorKernel", "STATE_NAMES",
+    "torque_model_block", "current_allocator", "actuator_chain", "TorqueModelKernel", "AllocatorKernel",
+    *_torque_all,
 ]

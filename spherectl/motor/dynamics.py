@@ -49,29 +49,39 @@ def _mat(rows):
 
 # ---------------------------------------------------------------- hot kernels (no checks)
 
-def _bias(q, qd, c):
+def _bias(q, qd, c, sb=None, cb=None):
     """Everything except ``H qdd``: Coriolis/centrifugal + gravity + friction, shape (..., 3)."""
     Ia, Ip, fr, mgl = c
-    sa, ca = np.sin(q[..., 0]), np.cos(q[..., 0])
-    sb, cb = np.sin(q[..., 1]), np.cos(q[..., 1])
+    if sb is None:
+        sb, cb = np.sin(q[..., 1]), np.cos(q[..., 1])
     ad, bd, gd = qd[..., 0], qd[..., 1], qd[..., 2]
     sbcb = sb * cb
-    t0 = 2.0 * (Ip - Ia) * sbcb * ad * bd + Ip * cb * bd * gd - mgl * sa * cb
-    t1 = (Ia - Ip) * sbcb * ad * ad - Ip * cb * ad * gd - mgl * ca * sb
-    t2 = Ip * cb * ad * bd
-    return np.stack([t0, t1, t2], -1) + fr * qd
+    out = np.empty(np.broadcast_shapes(q.shape, qd.shape, np.shape(Ia) + (1,)))
+    out[..., 0] = 2.0 * (Ip - Ia) * sbcb * ad * bd + Ip * cb * bd * gd
+    out[..., 1] = (Ia - Ip) * sbcb * ad * ad - Ip * cb * ad * gd
+    out[..., 2] = Ip * cb * ad * bd
+    if np.any(mgl):
+        sa, ca = np.sin(q[..., 0]), np.cos(q[..., 0])
+        out[..., 0] -= mgl * sa * cb
+        out[..., 1] -= mgl * ca * sb
+    if np.any(fr):
+        out += fr * qd
+    return out
 
 
 def _forward(q, qd, tau, c, tol=SINGULAR_COS):
     """Closed-form ``H^-1 (tau - bias)``; ``det H = Ia^2 Ip cos(beta)^2``."""
     Ia, Ip = c[0], c[1]
-    cb = check_regular(q, tol=tol, what="forward dynamics (H(q) is singular)")
-    sb = np.sin(q[..., 1])
-    r = tau - _bias(q, qd, c)
+    sb, cb = np.sin(q[..., 1]), np.cos(q[..., 1])
+    if np.min(np.abs(cb)) < tol:
+        check_regular(q, tol=tol, what="forward dynamics (H(q) is singular)")
+    r = tau - _bias(q, qd, c, sb, cb)
+    out = np.empty(r.shape)
     add = (r[..., 0] - sb * r[..., 2]) / (Ia * cb * cb)
-    bdd = r[..., 1] / Ia
-    gdd = r[..., 2] / Ip - sb * add
-    return np.stack([add, bdd, gdd], -1)
+    out[..., 0] = add
+    out[..., 1] = r[..., 1] / Ia
+    out[..., 2] = r[..., 2] / Ip - sb * add
+    return out
 
 
 def _inertia(q, c):

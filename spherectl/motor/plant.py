@@ -29,7 +29,7 @@ class MotorKernel(Kernel):
 
     params: Any  # MotorParams or ParamBatch
     dt: float = 0.0
-    substeps: int = 4
+    substeps: int = 1
     disturbance: bool = False
     tol: float = SINGULAR_COS
 
@@ -38,8 +38,10 @@ class MotorKernel(Kernel):
 
     def deriv(self, x, tau):
         """``d/dt (q, qdot)`` for applied generalised torque ``tau``."""
-        qdd = _forward(x[..., :3], x[..., 3:], tau, coefficients(self.params), tol=self.tol)
-        return np.concatenate([x[..., 3:], qdd], -1)
+        out = np.empty(np.broadcast_shapes(x.shape, tau.shape[:-1] + (6,)))
+        out[..., :3] = x[..., 3:]
+        out[..., 3:] = _forward(x[..., :3], x[..., 3:], tau, coefficients(self.params), tol=self.tol)
+        return out
 
     def torque(self, u):
         return u[..., :3] + u[..., 3:6] if self.disturbance else u[..., :3]
@@ -62,7 +64,7 @@ class MotorKernel(Kernel):
         return np.array(x, dtype=float, copy=True)
 
 
-def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=4):
+def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None):
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
 
     States ``alpha, beta, gamma, alpha_dot, beta_dot, gamma_dot``; inputs
@@ -83,8 +85,10 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
         0 for continuous time; ``dt > 0`` gives the same plant discretised
         for sampled-data loops (zero-order hold on the input over one
         sample, ``substeps`` RK4 steps).
-    substeps : int
-        RK4 steps per sample when ``dt > 0``.
+    substeps : int, optional
+        RK4 steps per sample when ``dt > 0``; default ``ceil(dt / 1 ms)``, so
+        each RK4 step spans at most 1 ms (at ``dt = 1 ms`` a torque-free
+        rotor then keeps its energy to about 1e-12 over 10 s).
 
     Examples
     --------
@@ -103,6 +107,8 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
         raise TypeError(f"params must be a MotorParams, got {type(params).__name__}")
     if isinstance(dt, bool) or not isinstance(dt, (int, float)) or dt < 0 or not np.isfinite(dt):
         raise ValueError(f"dt must be 0 (continuous) or a positive finite sample time in seconds, got {dt!r}")
+    if substeps is None:
+        substeps = max(1, int(np.ceil(dt / 1e-3 - 1e-9))) if dt else 1
     if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
         raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
     kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance))

@@ -1,0 +1,37 @@
+"""Small shared pieces of the controller blocks: signal splitting and per-axis filters."""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["split", "derivative_filter_update", "derivative_filter_output", "lowpass_pole"]
+
+
+def split(u, *widths):
+    """Split the last axis of ``u`` into consecutive pieces of the given widths."""
+    out, i = [], 0
+    for w in widths:
+        out.append(u[..., i:i + w])
+        i += w
+    return out
+
+
+def lowpass_pole(tau_f, dt):
+    """Discrete pole ``a = exp(-dt / tau_f)`` of the first-order low pass (ZOH), or None for dt = 0."""
+    return np.exp(-dt / tau_f) if dt else None
+
+
+# The filtered derivative s / (tau_f s + 1) = (1 - 1/(tau_f s + 1)) / tau_f is realised with the
+# low-pass state x:  x' = (e - x) / tau_f,  y = (e - x) / tau_f.  Sampled (ZOH, exact):
+# x[k+1] = a x[k] + (1 - a) e[k],  a = exp(-dt / tau_f).  Used by the filtered-derivative block
+# and by the PID's derivative term: this is the only place the filter is written.
+
+def derivative_filter_update(x, e, tau_f, a=None):
+    """State derivative (``a is None``) or next state of the filtered-derivative realisation."""
+    if a is None:
+        return (e - x) / tau_f
+    return a * x + (1.0 - a) * e
+
+
+def derivative_filter_output(x, e, tau_f):
+    """Output ``y = (e - x) / tau_f`` of the filtered-derivative realisation."""
+    return (e - x) / tau_f

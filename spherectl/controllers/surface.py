@@ -1,0 +1,124 @@
+"""Tracking error, filtered derivative and sliding surface blocks.
+
+Sign convention: ``e = q_d - q`` (desired minus actual), ``edot = qd_dot - qdot``
+and ``S = edot + lambda * e`` with ``lambda`` a positive diagonal.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .._validation import as_vec3, check_positive
+from ..blocks import Kernel, make_block
+from .common import derivative_filter_output, derivative_filter_update, lowpass_pole, split
+
+__all__ = ["tracking_error", "filtered_derivative", "sliding_surface",
+           "ErrorKernel", "FilteredDerivativeKernel", "SurfaceKernel"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ErrorKernel(Kernel):
+    """``e = qd - q`` and, when ``measured``, ``edot = qd_dot - qdot``."""
+
+    measured: bool = True
+
+    def output(self, t, x, u):
+        if self.measured:
+            qd, qd_dot, q, qdot = split(u, 3, 3, 3, 3)
+            return np.concatenate([qd - q, qd_dot - qdot], -1)
+        qd, q = split(u, 3, 3)
+        return qd - q
+
+
+def tracking_error(*, derivative="measured", name="error", dt=0):
+    """Tracking-error block ``e = q_d - q``.
+
+    Parameters
+    ----------
+    derivative : {"measured", "none"}
+        ``"measured"``: inputs ``qd, qd_dot, q, qdot``, outputs ``e, edot``
+        (``edot = qd_dot - qdot``). ``"none"``: inputs ``qd, q``, output ``e``
+        only (pair it with :func:`filtered_derivative`, the paper's eq. (37)).
+    name : str
+        Block name.
+    dt : float
+        Sample time (0: continuous).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> blk = tracking_error()
+    >>> u = np.r_[[0.1, 0.2, 0.3], [1, 1, 1], [0.0, 0.2, 0.1], [0.5, 1, 2]]
+    >>> blk.output(0, [], u).round(3).tolist()
+    [0.1, 0.0, 0.2, 0.5, 0.0, -1.0]
+    """
+    if derivative not in ("measured", "none"):
+        raise ValueError(f"derivative must be 'measured' or 'none', got {derivative!r}")
+    if derivative == "measured":
+        return make_block(ErrorKernel(True), inputs=["qd", "qd_dot", "q", "qdot"], outputs=["e", "edot"], name=name, dt=dt)
+    return make_block(ErrorKernel(False), inputs=["qd", "q"], outputs=["e"], name=name, dt=dt)
+
+
+@dataclasses.dataclass(frozen=True)
+class FilteredDerivativeKernel(Kernel):
+    """Per-axis ``s / (tau_f s + 1)`` (states: the low-pass of the input)."""
+
+    tau_f: float = 0.1
+    dt: float = 0.0
+
+    nstates = 3
+
+    def update(self, t, x, u):
+        return derivative_filter_update(x, u, self.tau_f, lowpass_pole(self.tau_f, self.dt))
+
+    def output(self, t, x, u):
+        return derivative_filter_output(x, u, self.tau_f)
+
+
+def filtered_derivative(tau_f=0.1, *, inputs="e", outputs="edot", name="edot_filter", dt=0):
+    """Linear block ``edot = s / (tau_f s + 1) e`` per axis (the paper's eqs. (36)-(37)).
+
+    Realised with the low-pass state ``x`` (``x' = (e - x)/tau_f``, output
+    ``(e - x)/tau_f``); sampled with ``dt > 0`` by the exact zero-order-hold
+    discretisation. Start its state at ``e(0)`` to avoid an initial kick
+    (``spherectl.simulate`` does).
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> blk = filtered_derivative(0.1)
+    >>> lin = control.linearize(blk, np.zeros(3), np.zeros(3))
+    >>> H = control.ss2tf(lin[0, 0])
+    >>> [round(float(c), 6) for c in H.num[0][0]], [round(float(c), 6) for c in H.den[0][0]]
+    ([10.0, 0.0], [1.0, 10.0])
+    """
+    tau_f = check_positive(tau_f, "tau_f")
+    if dt and dt >= 10 * tau_f:
+        raise ValueError(f"dt={dt} is too coarse for tau_f={tau_f}: need dt < 10*tau_f")
+    return make_block(FilteredDerivativeKernel(tau_f, float(dt)), inputs=[inputs], outputs=[outputs],
+                      states=[f"{name}_x[{i}]" for i in range(3)], name=name, dt=dt)
+
+
+@dataclasses.dataclass(frozen=True)
+class SurfaceKernel(Kernel):
+    """``S = edot + lam * e`` (``lam`` per axis)."""
+
+    lam: np.ndarray
+
+    def output(self, t, x, u):
+        e, edot = split(u, 3, 3)
+        return edot + self.lam * e
+
+
+def sliding_surface(lam=10.0, *, name="surface", dt=0):
+    """Sliding-surface block: inputs ``e, edot``, output ``S = edot + lambda e``.
+
+    Parameters
+    ----------
+    lam : float or array_like of 3
+        Surface slope per axis, ``> 0`` (1/s). Large values react fast but
+        amplify noise and, with sampling, lose stability (paper's claim 3).
+    """
+    lam = as_vec3(lam, "lam", positive=True)
+    return make_block(SurfaceKernel(lam), inputs=["e", "edot"], outputs=["S"], name=name, dt=dt)

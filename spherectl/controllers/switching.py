@@ -1,0 +1,88 @@
+"""Switching laws of the sliding-mode controllers.
+
+One kernel covers all of them::
+
+    tau_sw = K * psi(S) + Kv * S
+
+with ``psi`` one of ``sign(S)``, ``sat(S / phi)`` (boundary layer of width
+``phi``), ``tanh(S / phi)``. ``Kv = 0`` is the classical switching term;
+``Kv > 0`` is the paper's "modified PD" switching of eq. (35),
+``K sgn(S) + Kv S`` (ERRATA), whose ``Kv S = Kv (edot + lambda e)`` is a PD
+action on the error.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .._validation import as_vec3
+from ..blocks import Kernel, make_block
+
+__all__ = ["switching_law", "modified_pd_switching", "SwitchingKernel", "LAWS"]
+
+LAWS = ("sign", "sat", "tanh")
+
+
+def switching_function(S, law, phi):
+    """``psi(S)``: ``sign(S)``, ``clip(S/phi, -1, 1)`` or ``tanh(S/phi)``."""
+    if law == "sign":
+        return np.sign(S)
+    if law == "sat":
+        return np.clip(S / phi, -1.0, 1.0)
+    return np.tanh(S / phi)
+
+
+@dataclasses.dataclass(frozen=True)
+class SwitchingKernel(Kernel):
+    """``tau_sw = K psi(S) + Kv S``; input ``S``."""
+
+    law: str
+    K: np.ndarray
+    phi: np.ndarray
+    Kv: np.ndarray
+
+    @property
+    def discontinuous(self):
+        return self.law == "sign"
+
+    def output(self, t, x, u):
+        return self.K * switching_function(u, self.law, self.phi) + self.Kv * u
+
+
+def switching_law(K, *, law="sign", phi=0.05, Kv=0.0, name="switching", dt=0):
+    """Switching-term block: input ``S``, output ``tau_sw = K psi(S) + Kv S``.
+
+    Parameters
+    ----------
+    K : float or array_like of 3
+        Switching gain per axis (N m), ``>= 0``; it must exceed the bound of
+        the model error and disturbance for a sliding mode to exist.
+    law : {"sign", "sat", "tanh"}
+        ``psi``: the discontinuous sign (chatters), the boundary-layer
+        saturation ``sat(S/phi)`` or the smooth ``tanh(S/phi)``.
+    phi : float or array_like of 3
+        Boundary-layer width (rad/s), ``> 0`` (unused by ``"sign"``).
+    Kv : float or array_like of 3
+        Linear term gain (N m s/rad), ``>= 0``: the paper's modified PD.
+
+    Examples
+    --------
+    >>> blk = switching_law(2.0, law="sat", phi=0.5, Kv=1.0)
+    >>> blk.output(0, [], [0.25, -1.0, 0.0]).tolist()
+    [1.25, -3.0, 0.0]
+    """
+    if law not in LAWS:
+        raise ValueError(f"law must be one of {LAWS}, got {law!r}")
+    kern = SwitchingKernel(law, as_vec3(K, "K", nonnegative=True), as_vec3(phi, "phi", positive=True),
+                           as_vec3(Kv, "Kv", nonnegative=True))
+    return make_block(kern, inputs=["S"], outputs=["tau_sw"], name=name, dt=dt)
+
+
+def modified_pd_switching(Ks, Kv, *, law="sign", phi=0.05, name="switching", dt=0):
+    """The paper's modified-PD switching law ``Ks psi(S) + Kv S`` (eq. (35) as corrected).
+
+    The paper pairs it with ``edot`` from the filtered derivative
+    ``s/(0.1 s + 1)`` of ``e`` (see :func:`~spherectl.controllers.filtered_derivative`).
+    """
+    return switching_law(Ks, law=law, phi=phi, Kv=Kv, name=name, dt=dt)

@@ -1,0 +1,177 @@
+"""Closed-loop builders over ``control.interconnect``.
+
+Blocks are wired *by signal name* (python-control's implicit interconnection):
+the reference's ``qd`` feeds every block input called ``qd``, the plant's
+``q`` every input called ``q``, and so on. Swapping a block therefore means
+handing in another block with the same signal names; :func:`replace_block`
+rebuilds a loop with one block exchanged.
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from .controllers import Controller, torque_saturation
+
+__all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring"]
+
+
+def _dt_of(sys):
+    return 0.0 if sys.dt in (0, None) else (True if sys.dt is True else float(sys.dt))
+
+
+def check_wiring(blocks):
+    """Check that names are unique, every input is fed and no output name is driven twice.
+
+    Raises
+    ------
+    ValueError
+        Naming the block and signal at fault.
+    """
+    names = [b.name for b in blocks]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"block names must be unique; repeated: {dup}")
+    producers = {}
+    for b in blocks:
+        for lab in b.output_labels:
+            if lab in producers:
+                raise ValueError(f"signal {lab!r} is an output of both {producers[lab]!r} and {b.name!r}; "
+                                 "rename one (implicit interconnection would add them)")
+            producers[lab] = b.name
+    for b in blocks:
+        missing = [lab for lab in b.input_labels if lab not in producers]
+        if missing:
+            raise ValueError(f"block {b.name!r} has unconnected input(s) {missing}; no block outputs them. "
+                             f"Available signals: {sorted({s.split('[')[0] for s in producers})}")
+
+
+def _check_dt(blocks, dt):
+    dts = {b.name: _dt_of(b) for b in blocks}
+    concrete = {v for v in dts.values() if v is not True}
+    if dt is not None:
+        concrete.add(float(dt))
+    if len(concrete) > 1:
+        raise ValueError(f"all blocks must share one sample time (dt); got {dts}"
+                         + (f" and dt={dt}" if dt is not None else "")
+                         + ". Build every block with the same dt=...")
+    return concrete.pop() if concrete else 0.0
+
+
+def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None, dt=None, name="loop"):
+    """Interconnect reference, controller, actuator, plant (and disturbance) into one system.
+
+    Parameters
+    ----------
+    plant : control.NonlinearIOSystem
+        Usually :func:`spherectl.spherical_motor` (inputs ``tau`` (+ ``d``),
+        outputs ``q``, ``qdot``).
+    reference : control.NonlinearIOSystem
+        Outputs ``qd``, ``qd_dot``, ``qd_ddot`` (see :mod:`spherectl.references`).
+    controller : Controller or sequence of blocks
+        Ends in ``tau_cmd``.
+    disturbance : control.NonlinearIOSystem, optional
+        Outputs ``d`` (needs ``spherical_motor(disturbance=True)``).
+    actuator : block or sequence of blocks, optional
+        From ``tau_cmd`` to ``tau``; default an ideal pass-through
+        (:func:`~spherectl.controllers.torque_saturation` with no limit).
+    dt : float, optional
+        Expected common sample time; mismatches are refused.
+    name : str
+        Name of the interconnected system.
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        No external inputs; outputs are every block's outputs by name
+        (``q``, ``qdot``, ``qd``, ``e``, ``edot``, ``S``, ``tau_cmd``,
+        ``tau``, ...).
+
+    Raises
+    ------
+    ValueError
+        On mismatched sample times, unconnected inputs, duplicate outputs, or
+        a discontinuous law (``sign``) in a continuous-time loop (adaptive ODE
+        solvers take minutes per simulated second there and can return a
+        wrong trajectory while reporting success): build it with ``dt > 0``.
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> dt = 1e-3
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=dt), sc.references.circle(0.35, 4.0, dt=dt),
+    ...                       sc.controller("proposed", dt=dt))
+    >>> "S[0]" in loop.output_labels and "tau[2]" in loop.output_labels
+    True
+    """
+    blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator)
+    common_dt = _check_dt(blocks, dt)
+    if not common_dt:
+        rough = [b.name for b in blocks if getattr(getattr(b, "kernel", None), "discontinuous", False)]
+        if rough:
+            raise ValueError(f"block(s) {rough} use a discontinuous law (sign) in continuous time; adaptive solvers "
+                             "cannot integrate it reliably. Use a sampled-data loop (every block with dt > 0, e.g. "
+                             "dt=1e-3) or a boundary-layer law ('sat'/'tanh').")
+    check_wiring(blocks)
+    outputs = [lab for b in blocks for lab in b.output_labels]
+    return control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name, check_unused=False)
+
+
+def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None):
+    """The flat list of blocks :func:`closed_loop` wires (reference first, plant after actuator)."""
+    if isinstance(controller, Controller):
+        cblocks = list(controller.blocks)
+        dt = controller.dt
+    elif isinstance(controller, (list, tuple)):
+        cblocks = list(controller)
+        dt = _dt_of(cblocks[0]) if cblocks else 0.0
+    elif isinstance(controller, control.InputOutputSystem):
+        cblocks = [controller]
+        dt = _dt_of(controller)
+    else:
+        raise TypeError(f"controller must be a Controller, an IO system or a list of them, got {type(controller).__name__}")
+    if actuator is None:
+        actuator = [torque_saturation(dt=dt if dt is not True else 0)]
+    elif isinstance(actuator, control.InputOutputSystem):
+        actuator = [actuator]
+    blocks = [reference, *cblocks, *actuator, plant]
+    has_d = any(lab.startswith("d[") for lab in plant.input_labels)
+    if disturbance is not None:
+        if not has_d:
+            raise ValueError("a disturbance was given but the plant has no 'd' input: build it with "
+                             "spherical_motor(disturbance=True)")
+        blocks.append(disturbance)
+    elif has_d:
+        raise ValueError("the plant has a 'd' input but no disturbance block was given (pass disturbance=...)")
+    for b in blocks:
+        if not isinstance(b, control.InputOutputSystem):
+            raise TypeError(f"every block must be a python-control IO system, got {type(b).__name__}")
+    return blocks
+
+
+def replace_block(loop, new_block, name=None):
+    """Rebuild ``loop`` with block ``name`` (default ``new_block.name``) replaced.
+
+    Every other block is reused unchanged; signals keep their names.
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> dt = 1e-3
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=dt), sc.references.circle(0.35, 4.0, dt=dt),
+    ...                       sc.controller("smc-bl", dt=dt))
+    >>> fuzzy = sc.controllers.fuzzy_equivalent(dt=dt)          # same name "equivalent", output tau_eq
+    >>> loop2 = sc.replace_block(loop, fuzzy)
+    >>> [type(s.kernel).__name__ for s in loop2.syslist if s.name == "equivalent"]
+    ['FuzzyEquivalentKernel']
+    """
+    target = name or new_block.name
+    names = [s.name for s in loop.syslist]
+    if target not in names:
+        raise KeyError(f"no block named {target!r} in the loop; blocks are {names}")
+    blocks = [new_block if s.name == target else s for s in loop.syslist]
+    dt = _check_dt(blocks, None)
+    check_wiring(blocks)
+    outputs = [lab for b in blocks for lab in b.output_labels]
+    return control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=loop.name,
+                                check_unused=False, dt=dt if dt else 0)

@@ -1,0 +1,204 @@
+"""Fused evaluation of an interconnected loop through its blocks' NumPy kernels.
+
+python-control evaluates an ``InterconnectedSystem`` by iterating every
+subsystem's output function until the signals stop changing, several times
+per right-hand-side call. :class:`FusedLoop` reads the same interconnection
+(``connect_map``, ``output_map``), orders the blocks once so that each block
+is evaluated exactly once per step (blocks without feedthrough first), and
+calls each block's kernel directly. The same object runs one scenario
+(state shape ``(nx,)``) or a batch (``(N, nx)``) with batch-stacked kernels.
+
+Sampled-data loops (``dt > 0``) step exactly as python-control does: outputs
+at ``t_k`` from ``x_k``, then ``x_{k+1} = f(t_k, x_k, u_k)``; continuous loops
+integrate the fused right-hand side with ``scipy.integrate.solve_ivp``.
+"""
+from __future__ import annotations
+
+import control
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..blocks import Kernel, KernelSystem
+
+__all__ = ["FusedLoop", "UnsupportedBlock"]
+
+
+class UnsupportedBlock(TypeError):
+    """The loop contains a block the fused path cannot evaluate (not a spherectl kernel block or LTI)."""
+
+
+class _LTIKernel(Kernel):
+    """Kernel view of a ``control.StateSpace`` block: ``x' = A x + B u``, ``y = C x + D u``."""
+
+    def __init__(self, sys):
+        self.A, self.B, self.C, self.D = (np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D))
+        self.nstates = self.A.shape[0]
+        self.feedthrough = bool(np.any(self.D))
+
+    def output(self, t, x, u):
+        return x @ self.C.T + u @ self.D.T
+
+    def update(self, t, x, u):
+        return x @ self.A.T + u @ self.B.T
+
+
+class FusedLoop:
+    """A loop prepared for fused (single-pass, kernel-level) evaluation.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        Built from spherectl blocks and/or ``control.StateSpace`` blocks,
+        with no external inputs.
+    kernels : dict, optional
+        ``{block_name: kernel}`` replacing blocks' kernels, e.g. with
+        batch-stacked parameters (see :meth:`spherectl.blocks.Kernel.batched`).
+
+    Raises
+    ------
+    UnsupportedBlock
+        If a block is neither a spherectl kernel block nor LTI, or the loop has inputs.
+    """
+
+    def __init__(self, loop, kernels=None):
+        if not isinstance(loop, control.InterconnectedSystem):
+            raise UnsupportedBlock(f"fused simulation needs an InterconnectedSystem, got {type(loop).__name__}")
+        if loop.ninputs:
+            raise UnsupportedBlock("fused simulation handles loops without external inputs only")
+        kernels = dict(kernels or {})
+        self.loop = loop
+        self.dt = 0.0 if loop.dt in (0, None, True) else float(loop.dt)
+        self.kernels, self.xs, self.us, self.ys = [], [], [], []
+        x_off = u_off = y_off = 0
+        for sys in loop.syslist:
+            if sys.name in kernels:
+                k = kernels.pop(sys.name)
+            elif isinstance(sys, KernelSystem):
+                k = sys.kernel
+            elif isinstance(sys, control.StateSpace):
+                k = _LTIKernel(sys)
+            else:
+                raise UnsupportedBlock(f"block {sys.name!r} ({type(sys).__name__}) is not a spherectl kernel block or LTI")
+            self.kernels.append(k)
+            self.xs.append(slice(x_off, x_off + sys.nstates))
+            self.us.append(slice(u_off, u_off + sys.ninputs))
+            self.ys.append(slice(y_off, y_off + sys.noutputs))
+            x_off += sys.nstates
+            u_off += sys.ninputs
+            y_off += sys.noutputs
+        if kernels:
+            raise KeyError(f"kernels given for unknown block(s) {sorted(kernels)}")
+        self.nx, self.nu, self.ny = x_off, u_off, y_off
+        cmap = np.asarray(loop.connect_map, float)
+        self.order = self._order(cmap)
+        self.late = [i for i, k in enumerate(self.kernels) if not k.feedthrough and self.us[i].stop > self.us[i].start]
+        # per-block gather of its inputs from the concatenated block outputs
+        self.gather = []
+        for i in range(len(self.kernels)):
+            M = cmap[self.us[i]]
+            cols = np.flatnonzero(np.any(M != 0, axis=0))
+            one_hot = np.all(np.count_nonzero(M, axis=1) == 1) and np.all(M[M != 0] == 1)
+            if one_hot and M.shape[0]:
+                self.gather.append(("index", np.argmax(M != 0, axis=1)))
+            else:
+                self.gather.append(("matrix", (cols, M[:, cols].T)))
+        om = np.asarray(loop.output_map, float)
+        self.out_from_y = om[:, :self.ny]
+        self.out_from_u = om[:, self.ny:]
+        self._select = None
+        if not np.any(self.out_from_u):
+            rows_one = np.all(np.count_nonzero(self.out_from_y, axis=1) == 1) and np.all(self.out_from_y[self.out_from_y != 0] == 1)
+            if rows_one:
+                self._select = np.argmax(self.out_from_y != 0, axis=1)
+
+    def _order(self, cmap):
+        n = len(self.kernels)
+        deps = []
+        for i in range(n):
+            d = set()
+            if self.kernels[i].feedthrough:
+                rows = cmap[self.us[i]]
+                for j in range(n):
+                    if np.any(rows[:, self.ys[j]]):
+                        d.add(j)
+            deps.append(d)
+        order, done = [], set()
+        while len(order) < n:
+            ready = [i for i in range(n) if i not in done and deps[i] <= done]
+            if not ready:
+                names = [self.loop.syslist[i].name for i in range(n) if i not in done]
+                raise ValueError(f"algebraic loop among blocks {names}: every cycle needs a block without feedthrough")
+            for i in ready:
+                order.append(i)
+                done.add(i)
+        return order
+
+    # ------------------------------------------------------------------ evaluation
+    def signals(self, t, x):
+        """Block outputs ``Y`` and inputs ``U`` at ``(t, x)``; shapes ``x.shape[:-1] + (ny,)``/``(nu,)``."""
+        batch = x.shape[:-1]
+        Y = np.zeros(batch + (self.ny,))
+        U = np.zeros(batch + (self.nu,))
+        for i in self.order:
+            u = self._inputs(i, Y)
+            U[..., self.us[i]] = u
+            Y[..., self.ys[i]] = self.kernels[i].output(t, x[..., self.xs[i]], u)
+        # blocks without feedthrough were evaluated before their inputs existed: gather them now
+        for i in self.late:
+            U[..., self.us[i]] = self._inputs(i, Y)
+        return Y, U
+
+    def _inputs(self, i, Y):
+        kind, g = self.gather[i]
+        if kind == "index":
+            return Y[..., g]
+        cols, Mt = g
+        return Y[..., cols] @ Mt
+
+    def step(self, t, x, U):
+        """State derivative (continuous) or next state (sampled) given the block inputs ``U``."""
+        out = np.empty_like(x)
+        for i, k in enumerate(self.kernels):
+            xs = self.xs[i]
+            if xs.stop > xs.start:
+                out[..., xs] = k.update(t, x[..., xs], U[..., self.us[i]])
+        return out
+
+    def outputs(self, Y, U):
+        """Loop outputs from block signals (the loop's ``output_map``)."""
+        if self._select is not None:
+            return Y[..., self._select]
+        return Y @ self.out_from_y.T + U @ self.out_from_u.T
+
+    def rhs(self, t, x):
+        Y, U = self.signals(t, x)
+        return self.step(t, x, U)
+
+    def simulate(self, t, x0, *, rtol=1e-7, atol=1e-9, solver="RK45", max_step=None):
+        """Simulate one scenario on the time points ``t``; returns ``control.TimeResponseData``."""
+        t = np.asarray(t, float)
+        x0 = np.asarray(x0, float)
+        if self.dt:
+            X = np.empty((t.size, self.nx))
+            Yout = np.empty((t.size, self.loop.noutputs))
+            x = x0
+            for k, tk in enumerate(t):
+                Y, U = self.signals(tk, x)
+                X[k] = x
+                Yout[k] = self.outputs(Y, U)
+                if k + 1 < t.size:
+                    x = self.step(tk, x, U)
+        else:
+            kw = {"max_step": max_step} if max_step else {}
+            sol = solve_ivp(self.rhs, (t[0], t[-1]), x0, t_eval=t, method=solver, rtol=rtol, atol=atol, **kw)
+            if not sol.success:
+                raise RuntimeError(f"solve_ivp failed in fused simulation: {sol.message}")
+            X = sol.y.T
+            Yout = np.empty((t.size, self.loop.noutputs))
+            for k, tk in enumerate(t):
+                Y, U = self.signals(tk, X[k])
+                Yout[k] = self.outputs(Y, U)
+        return control.TimeResponseData(
+            t, Yout.T, X.T, np.zeros((0, t.size)), issiso=False, output_labels=self.loop.output_labels,
+            state_labels=self.loop.state_labels, input_labels=[], sysname=self.loop.name,
+            title=f"Fused simulation of {self.loop.name}", return_x=True)

@@ -105,5 +105,5 @@ def adaptive_switching(K0=0.005, phi0=0.05, *, n_mf=7, S_max=1.0, gamma=0.05, Kv
     theta0 = np.clip(K0[:, None] * np.clip(centres[None, :] * S_max[:, None] / phi0[:, None], -1, 1), lo, hi)
     kern = AdaptiveSwitchingKernel(mfs, S_max, as_vec3(gamma, "gamma", nonnegative=True),
                                    as_vec3(Kv, "Kv", nonnegative=True), theta0, float(lo), float(hi), float(dt))
-    states = [f"{name}_theta[{j},{m}]" for j in range(3) for m in range(n_mf)]
+    states = [f"theta[{j},{m}]" for j in range(3) for m in range(n_mf)]
     return make_block(kern, inputs=["S"], outputs=["tau_sw"], states=states, name=name, dt=dt)

@@ -71,5 +71,5 @@ def pid(kp, ki=0.0, kd=0.0, *, tf=0.01, u_max=np.inf, name="pid", output="tau_cm
                      as_vec3(kd, "kd", nonnegative=True), check_positive(tf, "tf"),
                      as_vec3(u_max, "u_max", positive=True) if np.all(np.isfinite(u_max)) else np.full(3, np.inf),
                      float(dt))
-    states = [f"{name}_int[{i}]" for i in range(3)] + [f"{name}_filt[{i}]" for i in range(3)]
+    states = [f"int[{i}]" for i in range(3)] + [f"filt[{i}]" for i in range(3)]
     return make_block(kern, inputs=["e"], outputs=[output], states=states, name=name, dt=dt)

@@ -97,7 +97,7 @@ def filtered_derivative(tau_f=0.1, *, inputs="e", outputs="edot", name="edot_fil
     if dt and dt >= 10 * tau_f:
         raise ValueError(f"dt={dt} is too coarse for tau_f={tau_f}: need dt < 10*tau_f")
     return make_block(FilteredDerivativeKernel(tau_f, float(dt)), inputs=[inputs], outputs=[outputs],
-                      states=[f"{name}_x[{i}]" for i in range(3)], name=name, dt=dt)
+                      states=[f"x[{i}]" for i in range(3)], name=name, dt=dt)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,69 @@
+"""Linearised loop analysis against closed-form closed-loop poles."""
+import control
+import numpy as np
+import pytest
+
+import spherectl as sc
+from spherectl.analysis.linear import (
+    axis_margins, closed_loop_poles, hold_reference, linearize_loop, loop_transfer, pole_scan,
+)
+from spherectl.motor import inertia_matrix
+
+
+def continuous_circle_loop(name, **gains):
+    p = sc.MotorParams.default()
+    return sc.closed_loop(sc.spherical_motor(p), sc.references.circle(np.radians(20), 4.0), sc.controller(name, p, **gains))
+
+
+@pytest.mark.parametrize("t", [0.0, 0.7, 2.9])
+def test_computed_torque_poles_are_the_designed_outer_loop(t):
+    # exact model: e'' + 2 zeta omega e' + omega^2 e = 0 on every axis -> six poles at -omega
+    poles = closed_loop_poles(continuous_circle_loop("ctc", omega=15.0, zeta=1.0), t=t)
+    assert poles.shape == (6,)
+    np.testing.assert_allclose(poles.real, -15.0, atol=1e-3)  # double poles: ~sqrt(eps) split
+    np.testing.assert_allclose(poles.imag, 0.0, atol=1e-3)
+
+
+def test_boundary_layer_smc_poles_inside_the_layer():
+    # H S' = -(K/phi) S inside the layer and e' = -lam e + S: poles -lam (x3) and eig(-H^-1 K/phi)
+    lam, K, phi = 12.0, 0.004, 0.05
+    loop = continuous_circle_loop("smc-bl", lam=lam, K=K, phi=phi)
+    t = 1.3
+    poles = np.sort_complex(closed_loop_poles(loop, t=t))
+    qd = sc.references.circle(np.radians(20), 4.0).kernel.evaluate(np.array([t]))[0, :3]
+    H = inertia_matrix(qd, sc.MotorParams.default())
+    expected = np.sort_complex(np.r_[np.full(3, -lam), np.linalg.eigvals(-np.linalg.inv(H) * K / phi)].astype(complex))
+    np.testing.assert_allclose(poles, expected, rtol=1e-5, atol=1e-6)
+
+
+def test_linearised_loop_keeps_signal_names():
+    lin = linearize_loop(continuous_circle_loop("pid"), t=0.5)
+    assert "q[0]" in lin.output_labels and "tau_cmd[2]" in lin.output_labels
+    assert "motor_alpha" in lin.state_labels and "pid_int[0]" in lin.state_labels  # python-control prefixes
+
+
+def test_loop_transfer_closes_back_to_the_loop_poles():
+    p = sc.MotorParams.default()
+    plant, ref = sc.spherical_motor(p), sc.references.circle(np.radians(20), 4.0)
+    ctrl = sc.controller("pid", p)
+    T = loop_transfer(plant, ref, ctrl, t=0.4)
+    assert T.input_labels == [f"tau_in[{i}]" for i in range(3)]
+    closed = control.feedback(T, np.eye(3), sign=+1)
+    ref_poles = closed_loop_poles(sc.closed_loop(plant, ref, ctrl), t=0.4)
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(closed.A)), np.sort_complex(ref_poles), rtol=1e-6, atol=1e-6)
+    margins = axis_margins(T)
+    assert len(margins) == 3
+    for m in margins:
+        assert m["pm"] > 20.0  # the default PID is well damped
+    # at the reference start, axes 0 and 1 carry the same inertia scale -> similar crossovers
+    assert margins[0]["wcp"] > 0
+
+
+def test_pole_scan_ctc_is_orientation_independent_pid_is_not():
+    p = sc.MotorParams.default()
+    grid = np.array([[0.0, 0.0, 0.0], [0.3, 0.4, 0.0], [-0.5, 0.9, 1.0]])
+    ctc = pole_scan(lambda q: sc.closed_loop(sc.spherical_motor(p), hold_reference(q), sc.controller("ctc", p)), grid)
+    np.testing.assert_allclose(ctc["spectral"], -20.0, atol=1e-3)
+    pid = pole_scan(lambda q: sc.closed_loop(sc.spherical_motor(p), hold_reference(q), sc.controller("pid", p)), grid)
+    assert np.ptp(pid["spectral"]) > 1e-3  # H(q) changes the PID loop's poles with orientation
+    assert np.all(pid["spectral"] < 0)

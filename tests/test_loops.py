@@ -129,3 +129,23 @@ def test_loop_outputs_carry_the_documented_names():
     loop = circle_loop("smc-bl")
     for base in ("q", "qdot", "qd", "e", "S", "tau", "tau_cmd", "tau_eq", "tau_sw"):
         assert all(f"{base}[{i}]" in loop.output_labels for i in range(3))
+
+
+def test_proposed_controllers_track_within_their_pd_stiffness_bound():
+    # The fuzzy compensator has no model feed-forward: the loop behaves like a PD of stiffness
+    # about Kv * lambda (the FIS adds more), so the error stays below rms(tau_needed) / (Kv lambda).
+    t = np.arange(0, PERIOD, DT)
+    y = sc.references.circle(RADIUS, PERIOD).kernel.evaluate(t)
+    tau = inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], sc.MotorParams.default())
+    for name in ("proposed", "proposed-adaptive"):
+        g = sc.controllers.DEFAULT_GAINS[name]
+        bound = np.sqrt((tau**2).mean(0).sum()) / (g["Kv"] * g["lam"])
+        resp = sc.simulate(circle_loop(name), PERIOD)
+        assert rms(resp.time, signal(resp, "e"), t_start=1.0, axis_total=True) < bound, name
+
+
+def test_proposed_under_uncertainty_and_noise_stays_bounded():
+    noise, _ = forty_percent_noise()
+    plant_params = sc.MotorParams.default().scaled(Ia=1.3, Ip=1.3)
+    resp = sc.simulate(circle_loop("proposed", plant_params=plant_params, noise=noise), PERIOD)
+    assert np.max(np.abs(signal(resp, "e"))) < np.radians(1.0)

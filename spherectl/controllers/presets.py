@@ -5,7 +5,10 @@ name (``e``, ``edot``, ``S``, ``tau_eq``, ``tau_sw``, ``tau_cmd``); swap one
 block for another with the same signals using :meth:`Controller.replace`.
 
 Default gains are tuned for :meth:`spherectl.MotorParams.default` (a rotor of
-about 1.6e-3 kg m^2) tracking a 20 deg circle of period 4 s at 1 kHz.
+about 1.6e-3 kg m^2) tracking a 20 deg circle of period 4 s at 1 kHz, by small
+grid searches over the nominal and the uncertain + 40 %-noise cases (the
+``proposed`` presets keep the paper's ``tau_f = 0.1`` s derivative filter, which
+limits how stiff their PD part can be: ``lam = 40`` with ``Kv = 0.3`` is unstable).
 """
 from __future__ import annotations
 
@@ -25,10 +28,10 @@ __all__ = ["Controller", "controller", "PRESETS", "DEFAULT_GAINS"]
 DEFAULT_GAINS = {
     "smc": {"lam": 20.0, "K": 0.004},
     "smc-bl": {"lam": 20.0, "K": 0.004, "phi": 0.05},
-    "proposed": {"lam": 20.0, "Ks": 0.0005, "Kv": 0.03, "tau_f": 0.1, "e_max": 0.1, "edot_max": 1.0,
-                 "tau_max": 0.003, "fis": None, "switch": "sign", "phi": 0.05},
-    "proposed-adaptive": {"lam": 20.0, "K0": 0.0005, "phi0": 0.05, "gamma": 0.002, "n_mf": 7, "S_max": 0.5,
-                          "Kv": 0.03, "tau_f": 0.1, "e_max": 0.1, "edot_max": 1.0, "tau_max": 0.003, "fis": None,
+    "proposed": {"lam": 20.0, "Ks": 0.0005, "Kv": 0.1, "tau_f": 0.1, "e_max": 0.1, "edot_max": 1.0,
+                 "tau_max": 0.01, "fis": None, "switch": "sign", "phi": 0.05},
+    "proposed-adaptive": {"lam": 20.0, "K0": 0.0005, "phi0": 0.05, "gamma": 0.2, "n_mf": 7, "S_max": 0.05,
+                          "Kv": 0.1, "tau_f": 0.1, "e_max": 0.1, "edot_max": 1.0, "tau_max": 0.01, "fis": None,
                           "theta_bounds": (-0.01, 0.01)},
     "pid": {"lam": 20.0, "kp": 0.6, "ki": 2.0, "kd": 0.04, "tf": 0.005, "u_max": float("inf")},
     "ctc": {"lam": 20.0, "omega": 20.0, "zeta": 1.0},

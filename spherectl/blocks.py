@@ -69,6 +69,13 @@ class Kernel:
         """Default initial state, shape ``(nstates,)``."""
         return np.zeros(self.nstates)
 
+    #: Kernels that set ``settles = True`` implement :meth:`settled_state`.
+    settles = False
+
+    def settled_state(self, u):
+        """State at rest for a constant input ``u`` (e.g. a derivative filter with zero output)."""
+        raise NotImplementedError
+
 
 class KernelSystem(control.NonlinearIOSystem):
     """A ``NonlinearIOSystem`` evaluated through a vectorised :class:`Kernel`.

@@ -461,3 +461,16 @@ def test_docstring_examples_run():
 
     res = doctest.testmod(metrics, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert res.attempted > 20 and res.failed == 0
+
+
+def test_time_to_band_of_an_exponential_and_edge_cases():
+    from spherectl.analysis import time_to_band
+
+    t = np.linspace(0.0, 2.0, 2001)
+    e = np.c_[0.5 * np.exp(-3 * t), -np.exp(-3 * t)]  # inf-norm exp(-3t) < 0.05 from t = ln(20)/3
+    assert time_to_band(t, e, 0.05) == pytest.approx(np.log(20) / 3, abs=1e-3)
+    assert time_to_band(t, 0.01 * np.ones((t.size, 1)), 0.05) == 0.0
+    assert time_to_band(t, np.ones((t.size, 1)), 0.05) == np.inf
+    bounce = np.exp(-3 * t)[:, None]
+    bounce[1500] = 1.0  # leaves the band once more at t = 1.5
+    assert time_to_band(t, bounce, 0.05) == pytest.approx(1.501, abs=1e-9)  # first sample after the exit

@@ -52,6 +52,7 @@ __all__ = [
     "step_metrics",
     "StepMetrics",
     "signal",
+    "time_to_band",
     "DEFAULT_CHATTER_CUTOFF",
 ]
 
@@ -649,6 +650,33 @@ def step_metrics(t, y, target, initial=0.0, t_start=None, *, band=0.02, rise_lim
 _LABEL_RE = re.compile(r"^(.*)\[(\d+)\]$")
 _KINDS = {"outputs": ("output_labels", "y"), "states": ("state_labels", "x"),
           "inputs": ("input_labels", "u")}
+
+
+def time_to_band(t, e, band):
+    r"""Time after which the error norm stays inside a band for good.
+
+    .. math:: t_{band} = \min\{\tau : \lVert e(t) \rVert_\infty \le b\ \forall t \ge \tau\} - t_0
+
+    measured on the samples (the first sample of the final in-band stretch),
+    with :math:`\lVert e \rVert_\infty = \max_c |e_c|`; ``0`` if every sample
+    is inside and ``inf`` if the last one is outside.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1, 11)
+    >>> e = np.exp(-5 * t)[:, None]
+    >>> float(time_to_band(t, e, 0.1))   # exp(-5 t) < 0.1 from t > 0.46
+    0.5
+    """
+    t, e, _ = _prepare(t, e, "e", None)
+    b = check_positive(band, "band")
+    inside = np.max(np.abs(e), axis=-1) <= b
+    last_out = np.where(~inside, np.arange(inside.shape[-1]), -1).max(-1)
+    ok = inside[..., -1]
+    idx = np.minimum(last_out + 1, inside.shape[-1] - 1)
+    out = np.where(ok, t[idx] - t[0], np.inf)
+    return out[()] if np.ndim(out) == 0 else out
 
 
 def signal(resp, base, *, kind="outputs"):

@@ -68,6 +68,11 @@ class FilteredDerivativeKernel(Kernel):
     dt: float = 0.0
 
     nstates = 3
+    settles = True
+
+    def settled_state(self, u):
+        """The filter at rest on input ``u``: low-pass state ``x = u``, derivative output 0."""
+        return np.array(u, dtype=float, copy=True)
 
     def update(self, t, x, u):
         return derivative_filter_update(x, u, self.tau_f, lowpass_pole(self.tau_f, self.dt))

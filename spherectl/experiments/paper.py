@@ -1,0 +1,206 @@
+"""The paper's experiments, the comparison table and the claim verdicts.
+
+Every scenario is defined here as data; :func:`reproduce` runs them and writes
+figures, ``results.csv`` and ``report.md`` whose verdicts are computed from
+the measured numbers by the rules in :data:`CLAIM_RULES` (no hand-written
+conclusions).
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+
+import numpy as np
+
+from .scenario import Scenario, run
+
+__all__ = [
+    "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
+    "LAMBDA_CONTROLLERS", "convergence_evidence",
+    "lyapunov_scenario", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
+]
+
+#: The three figures of the paper's results section.
+FIGURES = {
+    "fig1_proposed_nominal": Scenario("fig1_proposed_nominal", "proposed"),
+    "fig2_smc_uncertain_noise": Scenario("fig2_smc_uncertain_noise", "smc", uncertainty=0.3, noise_fraction=0.4),
+    "fig3_proposed_uncertain_noise": Scenario("fig3_proposed_uncertain_noise", "proposed", uncertainty=0.3,
+                                              noise_fraction=0.4),
+}
+
+TABLE_CONTROLLERS = ("pid", "ctc", "smc", "smc-bl", "proposed", "proposed-adaptive")
+
+#: (label, uncertainty, noise_fraction)
+CONDITIONS = (("nominal", 0.0, 0.0), ("nominal+noise", 0.0, 0.4), ("uncertain", 0.3, 0.0),
+              ("uncertain+noise", 0.3, 0.4))
+
+
+def comparison_scenarios(T=8.0, t_start=4.0):
+    """Six controllers under {nominal, 30 % inertia error} x {no noise, 40 % noise}."""
+    return [Scenario(f"{c}/{label}", c, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+            for c in TABLE_CONTROLLERS for label, u, n in CONDITIONS]
+
+
+LAMBDAS = (2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0)
+LAMBDA_CONTROLLERS = ("proposed", "smc-bl")
+LAMBDA_OFFSET_DEG = 5.0
+CONV_BAND_DEG = 0.5
+
+
+def lambda_scenarios(controller="proposed", lambdas=LAMBDAS, T=4.0):
+    """Sliding-surface slope sweep from a 5 deg initial error (claim 3), nominal plant, no noise."""
+    off = LAMBDA_OFFSET_DEG
+    return [Scenario(f"lambda/{controller}/{lam:g}", controller, gains={"lam": lam}, T=T, t_start=T / 2,
+                     initial_offset_deg=(off, -off, off)) for lam in lambdas]
+
+
+def convergence_evidence(result):
+    """``t_conv`` (time until max_j |e_j| stays below 0.5 deg), ``final_e_deg`` and ``unstable``.
+
+    A run is *unstable* if it failed (diverged, singular orientation) or ends
+    with an error larger than its initial one.
+    """
+    from ..analysis.metrics import signal, time_to_band
+
+    if result.response is None:
+        return {"t_conv": float("inf"), "final_e_deg": float("inf"), "unstable": True}
+    e = np.degrees(signal(result.response, "e"))
+    final = float(np.max(np.abs(e[-1])))
+    return {"t_conv": float(time_to_band(result.response.time, e, CONV_BAND_DEG)), "final_e_deg": final,
+            "unstable": bool(final > np.max(np.abs(e[0])))}
+
+
+def lyapunov_scenario(T=2.0):
+    """Adaptive proposed controller from a 5 deg error, uncertain plant (claim 4)."""
+    return Scenario("lyapunov/proposed-adaptive", "proposed-adaptive", uncertainty=0.3, T=T, t_start=T / 2,
+                    initial_offset_deg=(5.0, -5.0, 5.0))
+
+
+def actuator_scenarios(i_max_values=(2.0, 0.02, 0.01, 0.005), T=8.0):
+    """Proposed and SMC with the coil allocator + PM torque model in the loop, at decreasing current limits."""
+    return [Scenario(f"coils/{c}/{i:g}A", c, actuator="coils", i_max=i, uncertainty=0.3, noise_fraction=0.4, T=T)
+            for c in ("proposed", "smc-bl") for i in i_max_values]
+
+
+def run_table(scenarios, *, progress=None):
+    """Run scenarios; returns the list of :class:`~spherectl.experiments.scenario.ScenarioResult`."""
+    results = []
+    for s in scenarios:
+        results.append(run(s))
+        if progress:
+            progress(s, results[-1])
+    return results
+
+
+TABLE_COLUMNS = ("name", "controller", "uncertainty", "noise_fraction", "status", "rms_e_deg", "rms_e0_deg",
+                 "rms_e1_deg", "rms_e2_deg", "max_e_deg", "chatter_tv", "chatter_hf", "energy", "max_tau")
+
+
+def _fmt(v):
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def table_csv(results):
+    """CSV text of the results (fixed column order, 6 significant digits)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(TABLE_COLUMNS)
+    for r in results:
+        row = {**dataclasses.asdict(r.scenario), **r.metrics}
+        w.writerow([_fmt(row[c]) for c in TABLE_COLUMNS])
+    return buf.getvalue()
+
+
+def _get(results, name):
+    for r in results:
+        if r.scenario.name == name:
+            return r.metrics
+    raise KeyError(name)
+
+
+#: The rules that turn numbers into verdicts (stated in the report next to each verdict).
+CLAIM_RULES = {
+    1: "holds if, on the nominal plant, sign-SMC's torque total variation is >= 10x the proposed "
+       "controller's and sign-SMC's high-frequency (>20 Hz) power fraction exceeds 0.5 while the proposed "
+       "controller's stays below 0.5",
+    2: "holds if, with 30 % inertia error and 40 % noise, the proposed controller's RMS tracking error is "
+       "below sign-SMC's",
+    3: "evaluated per controller over the lambda sweep from a 5 deg error: (a) the smallest lambda is stable "
+       "and slower than the fastest lambda, (b) the largest lambda is unstable (failed, or ends with a larger "
+       "error than it started with), (c) over the stable range the time to bring the error within 0.5 deg "
+       "never grows with lambda; holds if (a), (b), (c) all hold, partially holds if (a) and one of (b), (c) hold",
+    4: "holds if V_S = 1/2 S^T H S (true S = edot + lambda e, true H) decreases at >= 95 % of the samples at "
+       "which every |S_j| > 0.02 rad/s, along the adaptive proposed controller's run from a 5 deg error on "
+       "the uncertain plant (the model-based boundary-layer SMC is shown for reference)",
+}
+
+
+def _verdict(ok):
+    return "holds" if ok else "does not hold"
+
+
+def claim_verdicts(table, lam_results, lyap):
+    """Compute each paper claim's verdict from the measured numbers.
+
+    Parameters
+    ----------
+    table : list of ScenarioResult
+        The comparison table.
+    lam_results : dict
+        ``{controller: [ScenarioResult with convergence_evidence metrics]}``.
+    lyap : dict
+        ``{"proposed-adaptive": ScenarioResult, "smc-bl": ScenarioResult}`` with
+        :func:`~spherectl.experiments.reproduce.lyapunov_evidence` metrics.
+
+    Returns
+    -------
+    list of dict
+        ``claim``, ``text``, ``rule``, ``evidence`` (numbers), ``verdict``.
+    """
+    out = []
+    smc, prop = _get(table, "smc/nominal"), _get(table, "proposed/nominal")
+    ok1 = (smc["chatter_tv"] >= 10 * prop["chatter_tv"] and smc["chatter_hf"] > 0.5 and prop["chatter_hf"] < 0.5)
+    out.append({"claim": 1, "text": "Pure SMC with sign switching chatters; the proposed controller does not.",
+                "evidence": (f"torque TV: SMC {smc['chatter_tv']:.4g} N m/s vs proposed {prop['chatter_tv']:.4g} "
+                             f"N m/s; HF fraction: SMC {smc['chatter_hf']:.3f} vs proposed {prop['chatter_hf']:.3f}"),
+                "verdict": _verdict(ok1)})
+    smc2, prop2 = _get(table, "smc/uncertain+noise"), _get(table, "proposed/uncertain+noise")
+    ok2 = prop2["rms_e_deg"] < smc2["rms_e_deg"]
+    out.append({"claim": 2, "text": "Under parametric uncertainty and 40 % band-limited white noise, SMC "
+                                    "trajectories fluctuate noticeably; the proposed controller's less.",
+                "evidence": (f"RMS error: SMC {smc2['rms_e_deg']:.4g} deg vs proposed {prop2['rms_e_deg']:.4g} deg "
+                             f"(torque TV SMC {smc2['chatter_tv']:.4g} vs proposed {prop2['chatter_tv']:.4g} N m/s)"),
+                "verdict": _verdict(ok2)})
+    parts, ev3 = {}, []
+    for ctrl, res in lam_results.items():
+        lams = [r.scenario.gains["lam"] for r in res]
+        conv = [r.metrics["t_conv"] for r in res]
+        unst = [r.metrics["unstable"] for r in res]
+        stable = [i for i, u in enumerate(unst) if not u]
+        best = min(conv)
+        a = not unst[0] and conv[0] > best
+        b = unst[-1]
+        c = all(conv[i] >= conv[j] for i, j in zip(stable, stable[1:]))
+        parts[ctrl] = (a, b, c)
+        fastest = lams[int(np.argmin(conv))]
+        ev3.append(f"{ctrl}: " + ", ".join(f"lambda={lam:g} " + ("unstable" if u else f"{t:.3g} s")
+                                           for lam, t, u in zip(lams, conv, unst))
+                   + f"; fastest at lambda={fastest:g}; (a)={a}, (b)={b}, (c)={c}")
+    if all(all(p) for p in parts.values()):
+        v3 = "holds"
+    elif all(p[0] and (p[1] or p[2]) for p in parts.values()):
+        v3 = "partially holds"
+    else:
+        v3 = "does not hold"
+    out.append({"claim": 3, "text": "Large lambda gives a fast but eventually unstable response; small lambda "
+                                    "a slow but stable one.", "evidence": " | ".join(ev3), "verdict": v3})
+    la, lb = lyap["proposed-adaptive"].metrics, lyap["smc-bl"].metrics
+    out.append({"claim": 4, "text": "The adaptive law (50)-(55) makes V non-increasing when alpha|S_j| > e_mj.",
+                "evidence": (f"proposed-adaptive: V_S fell at {100 * la['v_decrease_fraction']:.1f} % of "
+                             f"{la['v_samples']} samples outside the band (V_S end/start {la['v_ratio']:.3g}); "
+                             f"smc-bl for reference: {100 * lb['v_decrease_fraction']:.1f} % of {lb['v_samples']}"),
+                "verdict": _verdict(la["v_decrease_fraction"] >= 0.95)})
+    for c in out:
+        c["rule"] = CLAIM_RULES[c["claim"]]
+    return out

@@ -1,0 +1,207 @@
+"""``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.metrics import signal, time_to_band
+from ..controllers.presets import DEFAULT_GAINS
+from ..motor import MotorParams, inertia_matrix
+from .paper import (FIGURES, LAMBDA_CONTROLLERS, actuator_scenarios, claim_verdicts, comparison_scenarios,
+                    convergence_evidence, lambda_scenarios, lyapunov_scenario, run_table, table_csv)
+from .scenario import run
+
+__all__ = ["reproduce", "lyapunov_evidence"]
+
+V_BAND = 0.02  # rad/s, see CLAIM_RULES[4]
+
+
+def lyapunov_evidence(result, band=V_BAND):
+    """How often ``V_S = 1/2 S^T H(q) S`` decreased while every ``|S_j| > band``.
+
+    ``S = (qd_dot - qdot) + lambda e`` is the *true* sliding variable of the
+    Lyapunov argument (the proposed controllers' own ``S`` uses the filtered
+    derivative), ``H`` the plant's true inertia matrix.
+
+    Returns
+    -------
+    dict
+        ``v_decrease_fraction``, ``v_samples`` (samples outside the band),
+        ``v_ratio`` (final over initial ``V_S``).
+    """
+    r = result.response
+    lam = result.scenario.gains.get("lam", DEFAULT_GAINS[result.scenario.controller]["lam"])
+    S = signal(r, "qd_dot") - signal(r, "qdot") + lam * signal(r, "e")
+    H = inertia_matrix(signal(r, "q"), result.scenario.plant_params)
+    V = 0.5 * np.einsum("ni,nij,nj->n", S, H, S)
+    outside = np.all(np.abs(S) > band, axis=1)[:-1]
+    dV = np.diff(V)[outside]
+    return {"v_decrease_fraction": float(np.mean(dV < 0)) if dV.size else 0.0, "v_samples": int(dV.size),
+            "v_ratio": float(V[-1] / V[0])}
+
+
+def _md_table(rows, cols, fmt=None):
+    fmt = fmt or {}
+    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    body = "".join("| " + " | ".join(fmt.get(c, "{}").format(r[c]) for c in cols) + " |\n" for r in rows)
+    return head + body
+
+
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True):
+    """Run every experiment and write the results.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder (created).
+    quick : bool
+        Short horizons (1 s) for smoke tests; the numbers then are not the published ones.
+    log : callable
+        Progress messages (``print`` by default; pass ``lambda *a: None`` to silence).
+    actuator : bool
+        Include the coil-current (torque model) experiment.
+
+    Returns
+    -------
+    dict
+        ``{"table": [...], "claims": [...], "files": [...]}``.
+    """
+    from ..fuzzy import paper_fis, plot_surface, table2_discrepancy
+    from ..plotting import (plot_actuator_limits, plot_capability, plot_comparison, plot_lambda_sweep,
+                            plot_shaft_path, plot_tracking, save_figure)
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)
+    files = []
+    start = time.perf_counter()
+
+    def note(msg):
+        log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
+
+    # --- Figures 1-3 ------------------------------------------------------------------
+    fig_results = {}
+    for key, sc in FIGURES.items():
+        r = run(sc.replace(T=T, t_start=t0))
+        fig_results[key] = r
+        files += save_figure(plot_tracking(r.response, title=key.replace("_", " ")), str(out / key))
+        note(f"{key}: RMS error {r.metrics['rms_e_deg']:.4g} deg")
+    files += save_figure(plot_shaft_path(fig_results["fig1_proposed_nominal"].response), str(out / "shaft_path"))
+
+    # --- Comparison table -------------------------------------------------------------
+    table = run_table(comparison_scenarios(T=T, t_start=t0),
+                      progress=lambda s, r: note(f"{s.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg"))
+    csv_text = table_csv(table)
+    (out / "results.csv").write_text(csv_text)
+    files.append(str(out / "results.csv"))
+    rows = []
+    for r in table:
+        ctrl, cond = r.scenario.name.split("/")
+        rows.append({"controller": ctrl, "condition": cond, **r.metrics})
+    files += save_figure(plot_comparison(rows, "rms_e_deg", title="RMS tracking error (deg)"), str(out / "compare_rms"))
+    files += save_figure(plot_comparison(rows, "chatter_tv", title="torque total variation (N m/s)"),
+                         str(out / "compare_chatter"))
+
+    # --- lambda sweeps (claim 3) ------------------------------------------------------
+    lam_results = {}
+    for ctrl in LAMBDA_CONTROLLERS:
+        lam_results[ctrl] = run_table(lambda_scenarios(ctrl, T=1.0 if quick else 4.0))
+        for r in lam_results[ctrl]:
+            r.metrics.update(convergence_evidence(r))
+        files += save_figure(plot_lambda_sweep(lam_results[ctrl]), str(out / f"lambda_sweep_{ctrl}"))
+    note("lambda sweeps done")
+
+    # --- Lyapunov (claim 4) -----------------------------------------------------------
+    lyap = {}
+    for ctrl in ("proposed-adaptive", "smc-bl"):
+        r = run(lyapunov_scenario(T=1.0 if quick else 2.0).replace(controller=ctrl, name=f"lyapunov/{ctrl}"))
+        r.metrics.update(lyapunov_evidence(r))
+        lyap[ctrl] = r
+    note("Lyapunov check done")
+
+    claims = claim_verdicts(table, lam_results, lyap)
+
+    # --- FIS and Table 2 --------------------------------------------------------------
+    fis = paper_fis()
+    fig = plot_surface(fis, kind="3d")
+    fig = fig if hasattr(fig, "savefig") else fig.figure
+    files += save_figure(fig, str(out / "fis_surface"))
+    disc = table2_discrepancy(fis)
+
+    # --- Actuator: capability and coil-current limits ---------------------------------
+    act_rows = []
+    if actuator:
+        from ..motor import torque_capability
+
+        cap = torque_capability(n_tilt=7 if quick else 13, n_azimuth=12 if quick else 36, spins=3 if quick else 9)
+        files += save_figure(plot_capability(cap), str(out / "torque_capability"))
+        act = run_table([s.replace(T=T, t_start=t0) for s in actuator_scenarios()])
+        files += save_figure(plot_actuator_limits(act), str(out / "actuator_limits"))
+        act_rows = [{"controller": r.scenario.controller, "i_max": r.scenario.i_max, **r.metrics} for r in act]
+        note("actuator experiment done")
+
+    report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0,
+                     cap if actuator else None)
+    (out / "report.md").write_text(report)
+    files.append(str(out / "report.md"))
+    note(f"wrote {len(files)} files to {out}")
+    return {"table": rows, "claims": claims, "files": files}
+
+
+def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap):
+    p = MotorParams.default()
+    s = ["# spherectl: reproduction of Siahbazi et al. (IJISA 2014)\n",
+         "Generated by `spherectl reproduce`; every number below is computed by the run that wrote this file "
+         "and every verdict by the rule stated next to it.\n"]
+    if quick:
+        s.append("\n**Quick mode: short horizons, numbers are smoke-test values, not the published ones.**\n")
+    s.append("\n## Setup\n\n")
+    s.append(f"- Rotor (assumed, from geometry): Ia = {p.Ia:.6g} kg m^2, Ip = {p.Ip:.6g} kg m^2 "
+             "(40 mm steel sphere + two 60 mm shaft stubs), no friction, centred.\n")
+    s.append(f"- Reference: shaft tip on a 20 deg circle about the stator z axis, period 4 s; horizon {T:g} s, "
+             f"metrics over t >= {t0:g} s; sampled-data loop at 1 kHz (plant: ZOH + RK4).\n")
+    s.append("- Uncertainty: plant inertias 30 % above the controllers' nominal model. Noise: band-limited white "
+             "noise torque, sample time 10 ms, variance 40 % of the mean-square ideal input torque per axis, seed 1.\n")
+    s.append("- Gains (presets, SI): " + "; ".join(
+        f"`{k}`: " + ", ".join(f"{g}={v}" for g, v in vals.items() if v is not None and g != "fis")
+        for k, vals in DEFAULT_GAINS.items()) + ".\n")
+    s.append("\n## Claims\n\n")
+    for c in claims:
+        s.append(f"### Claim {c['claim']}: {c['text']}\n\n- Rule: {c['rule']}.\n- Evidence: {c['evidence']}.\n"
+                 f"- **Verdict: {c['verdict']}.**\n\n")
+    s.append("## Comparison table\n\n")
+    s.append(_md_table(rows, ["controller", "condition", "status", "rms_e_deg", "max_e_deg", "chatter_tv",
+                              "chatter_hf", "energy"],
+                       {"rms_e_deg": "{:.4g}", "max_e_deg": "{:.4g}", "chatter_tv": "{:.4g}", "chatter_hf": "{:.3f}",
+                        "energy": "{:.3g}"}))
+    s.append("\nrms_e/max_e: tracking error norm (deg); chatter_tv: total variation of the torque per second summed "
+             "over axes (N m/s); chatter_hf: largest per-axis fraction of torque power above 20 Hz; energy: "
+             "integral of |tau|^2 (N^2 m^2 s).\n")
+    for ctrl, res in lam_results.items():
+        s.append(f"\n## Lambda sweep ({ctrl}, 5 deg initial error, nominal plant)\n\n")
+        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics} for r in res],
+                           ["lambda", "status", "unstable", "t_conv", "final_e_deg"],
+                           {"t_conv": "{:.4g}", "final_e_deg": "{:.4g}"}))
+    s.append("\n## Lyapunov check (claim 4)\n\n")
+    s.append(_md_table([{"controller": k, **r.metrics} for k, r in lyap.items()],
+                       ["controller", "v_decrease_fraction", "v_samples", "v_ratio"],
+                       {"v_decrease_fraction": "{:.4f}", "v_ratio": "{:.3g}"}))
+    s.append("\n## Table 2 vs Table 1\n\nThe paper's printed 13x13 lookup (Table 2) against the exact centroid "
+             "surface of its own Table 1 rule base:\n\n")
+    s.append("".join(f"- {k}: {v:.4g}\n" if isinstance(v, float) else f"- {k}: {v}\n"
+                     for k, v in disc.items() if not isinstance(v, np.ndarray)))
+    if cap is not None:
+        s.append("\n## Torque capability and current limits\n\n")
+        s.append(f"Default PM layout (assumed), i_max = {cap.i_max} A: capability radius "
+                 f"{np.min(cap.radius):.3g} to {np.max(cap.radius):.3g} N m, condition number "
+                 f"{np.min(cap.condition):.3g} to {np.max(cap.condition):.3g} over tilts up to "
+                 f"{np.degrees(np.max(cap.tilt)):.0f} deg.\n\n")
+        s.append(_md_table(act_rows, ["controller", "i_max", "status", "rms_e_deg", "max_tau"],
+                           {"rms_e_deg": "{:.4g}", "max_tau": "{:.3g}"}))
+    s.append("\n## Figures\n\n" + "".join(f"- ![{n}]({n}.png)\n" for n in (
+        "fig1_proposed_nominal", "fig2_smc_uncertain_noise", "fig3_proposed_uncertain_noise", "shaft_path",
+        "compare_rms", "compare_chatter", "lambda_sweep_proposed", "lambda_sweep_smc-bl", "fis_surface", "torque_capability", "actuator_limits")))
+    return "".join(s)

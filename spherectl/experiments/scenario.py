@@ -1,0 +1,205 @@
+"""Experiments as data: a :class:`Scenario` says everything needed to rerun one simulation.
+
+Every parameter of every published number lives in a scenario (or in the
+controller presets it names), so results are reproducible from the scenario
+alone: ``run(Scenario(...))``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+
+from .._validation import check_nonnegative, check_positive
+from ..analysis import metrics as M
+from ..controllers import controller as make_controller
+from ..controllers import torque_saturation
+from ..loops import closed_loop
+from ..motor import MotorParams, inverse_dynamics, spherical_motor
+from ..signals import band_limited_white_noise, noise_power_for_fraction
+from ..signals.references import circle
+from ..sim.simulate import simulate
+
+__all__ = ["Scenario", "ScenarioResult", "run", "build_loop", "reference_torque", "scenario_metrics"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One closed-loop experiment.
+
+    Parameters
+    ----------
+    name : str
+        Label used in tables and file names.
+    controller : str
+        Preset name (:func:`spherectl.controller`).
+    gains : dict
+        Preset gain overrides (JSON-serialisable values).
+    uncertainty : float
+        Relative inertia error of the *plant* against the controller's
+        nominal model: plant ``Ia, Ip = (1 + uncertainty) * nominal``.
+    noise_fraction : float
+        Band-limited white-noise torque disturbance whose variance is this
+        fraction of the mean-square *reference torque* (the inverse dynamics
+        of the nominal rotor along the reference, i.e. the ideal control
+        input), per axis; 0.4 is the paper's "40 % of the input power".
+    noise_sample_time : float
+        Noise sample time Ts (s): the band limit is about 1/(2 Ts).
+    seed : int
+        Noise seed.
+    radius_deg, period : float
+        Circle reference: angular radius of the shaft-tip circle (deg) and period (s).
+    dt : float
+        Sample time of every block (s).
+    T : float
+        Horizon (s).
+    t_start : float
+        Metrics ignore ``t < t_start`` (transient).
+    initial_offset_deg : tuple of 3 floats
+        Initial orientation error ``q(0) - q_d(0)`` (deg).
+    torque_limit : float
+        Actuator saturation (N m); ``inf`` for an ideal actuator.
+    actuator : str
+        ``"ideal"`` (saturation only) or ``"coils"`` (allocator + PM torque model).
+    i_max : float
+        Coil current limit (A) for ``actuator="coils"``.
+    """
+
+    name: str
+    controller: str
+    gains: dict = dataclasses.field(default_factory=dict)
+    uncertainty: float = 0.0
+    noise_fraction: float = 0.0
+    noise_sample_time: float = 0.01
+    seed: int = 1
+    radius_deg: float = 20.0
+    period: float = 4.0
+    dt: float = 1e-3
+    T: float = 8.0
+    t_start: float = 4.0
+    initial_offset_deg: tuple = (0.0, 0.0, 0.0)
+    torque_limit: float = float("inf")
+    actuator: str = "ideal"
+    i_max: float = 2.0
+
+    def __post_init__(self):
+        check_nonnegative(self.noise_fraction, "noise_fraction")
+        check_positive(self.noise_sample_time, "noise_sample_time")
+        check_positive(self.dt, "dt")
+        check_positive(self.T, "T")
+        check_nonnegative(self.t_start, "t_start")
+        if self.t_start >= self.T:
+            raise ValueError(f"t_start ({self.t_start}) must be < T ({self.T})")
+        if not -1 < self.uncertainty < 10:
+            raise ValueError(f"uncertainty must be in (-1, 10), got {self.uncertainty}")
+        if self.actuator not in ("ideal", "coils"):
+            raise ValueError(f"actuator must be 'ideal' or 'coils', got {self.actuator!r}")
+        if len(self.initial_offset_deg) != 3:
+            raise ValueError("initial_offset_deg must have 3 entries")
+
+    def replace(self, **changes):
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self):
+        """Flat JSON-friendly description (gains as a JSON string)."""
+        d = dataclasses.asdict(self)
+        d["gains"] = json.dumps(self.gains, sort_keys=True, default=str)
+        d["initial_offset_deg"] = json.dumps(list(self.initial_offset_deg))
+        return d
+
+    @property
+    def nominal(self):
+        return MotorParams.default()
+
+    @property
+    def plant_params(self):
+        return self.nominal.scaled(Ia=1 + self.uncertainty, Ip=1 + self.uncertainty)
+
+
+def reference_torque(scenario):
+    """Ideal input torque along the reference: nominal inverse dynamics over one period, (n, 3)."""
+    t = np.arange(0.0, scenario.period, scenario.dt)
+    y = circle(np.radians(scenario.radius_deg), scenario.period).kernel.evaluate(t)
+    return inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], scenario.nominal)
+
+
+def build_loop(scenario):
+    """The python-control loop of a scenario (reference, controller, actuator, plant, noise)."""
+    s = scenario
+    dt = s.dt
+    noisy = s.noise_fraction > 0
+    plant = spherical_motor(s.plant_params, dt=dt, disturbance=noisy)
+    ref = circle(np.radians(s.radius_deg), s.period, dt=dt)
+    ctrl = make_controller(s.controller, s.nominal, dt=dt, **s.gains)
+    if s.actuator == "coils":
+        from ..motor import actuator_chain
+
+        actuator = list(actuator_chain(i_max=s.i_max, dt=dt))
+    else:
+        actuator = torque_saturation(s.torque_limit, dt=dt)
+    dist = None
+    if noisy:
+        power = noise_power_for_fraction(reference_torque(s), s.noise_fraction, sample_time=s.noise_sample_time)
+        dist = band_limited_white_noise(power, s.noise_sample_time, seed=s.seed, dt=dt)
+    return closed_loop(plant, ref, ctrl, disturbance=dist, actuator=actuator)
+
+
+@dataclasses.dataclass
+class ScenarioResult:
+    """A scenario, its response and its metrics."""
+
+    scenario: Scenario
+    response: object
+    metrics: dict
+
+
+def scenario_metrics(t, e, tau, t_start):
+    """The metrics every table reports (see :mod:`spherectl.analysis.metrics` for formulas).
+
+    Tracking errors in degrees, torques in N m; ``chatter_tv`` is the total
+    variation of ``tau`` per second summed over axes, ``chatter_hf`` the largest
+    per-axis fraction of ``tau``'s power above 20 Hz.
+    """
+    out = {}
+    e_deg = np.degrees(e)
+    r = M.rms(t, e_deg, t_start)
+    for j in range(3):
+        out[f"rms_e{j}_deg"] = float(r[j])
+    out["rms_e_deg"] = float(M.rms(t, e_deg, t_start, axis_total=True))
+    out["max_e_deg"] = float(M.max_abs(t, e_deg, t_start, axis_total=True))
+    ci = M.chattering_index(t, tau, t_start=t_start)
+    out["chatter_tv"] = float(np.sum(ci.total_variation_rate))
+    out["chatter_hf"] = float(np.max(ci.hf_power_fraction))
+    out["energy"] = float(M.control_energy(t, tau, t_start, axis_total=True))
+    out["max_tau"] = float(M.max_abs(t, tau, t_start).max())
+    return out
+
+
+def run(scenario, *, method="auto"):
+    """Simulate a scenario and compute its metrics.
+
+    A failed run (singular orientation, divergence) is returned with
+    ``metrics["status"] = "failed: <reason>"`` and NaN-free metrics set to
+    ``inf``, so tables still build.
+    """
+    s = scenario
+    loop = build_loop(s)
+    x0 = None
+    if any(s.initial_offset_deg):
+        y0 = circle(np.radians(s.radius_deg), s.period).kernel.evaluate(np.array([0.0]))[0]
+        x0 = {"motor": np.r_[y0[0:3] + np.radians(s.initial_offset_deg), y0[3:6]]}
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            resp = simulate(loop, s.T, x0, method=method)
+        e, tau = M.signal(resp, "e"), M.signal(resp, "tau")
+        if not (np.all(np.isfinite(e)) and np.all(np.isfinite(tau))):
+            raise FloatingPointError("non-finite trajectory")
+        met = scenario_metrics(resp.time, e, tau, s.t_start)
+        met["status"] = "ok"
+    except (ValueError, RuntimeError, FloatingPointError, OverflowError) as exc:
+        resp = None
+        met = {k: float("inf") for k in ("rms_e0_deg", "rms_e1_deg", "rms_e2_deg", "rms_e_deg", "max_e_deg",
+                                         "chatter_tv", "chatter_hf", "energy", "max_tau")}
+        met["status"] = f"failed: {type(exc).__name__}: {exc}".replace("\n", " ")[:200]
+    return ScenarioResult(s, resp, met)

@@ -1,0 +1,422 @@
+"""Optional numba twin of the exact PWL Mamdani kernel in ``_kernel.py``.
+
+Same algorithm, same formulas, written as loops over one point at a time (see
+the ``_kernel`` module docstring for the algorithm); used when numba is
+importable and the system is exact-PWL (``backend="auto"`` or ``"numba"``).
+Tested to equal the NumPy path to 1e-12.  The tables of a system are packed
+into five arrays so a call has few arguments (numba dispatch cost grows with
+the argument count).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+try:  # pragma: no cover - exercised when numba is installed
+    import numba as _nb
+
+    _njit = _nb.njit(cache=True, nogil=True)
+    HAVE_NUMBA = True
+except Exception:  # pragma: no cover
+    _nb = None
+    HAVE_NUMBA = False
+
+    def _njit(f):
+        return f
+
+
+def available() -> bool:
+    """``True`` if numba is importable."""
+    return HAVE_NUMBA
+
+
+# P layout (float params)
+_P_NIN, _P_TI, _P_KIN, _P_T, _P_KOUT, _P_S, _P_HM, _P_R, _P_AND, _P_OR, _P_IMP, _P_AGG, _P_DEF, _P_LO, _P_HI, \
+    _P_DEFAULT, _P_NST, _P_NSETS, _P_CMAX = range(19)
+
+
+@_njit
+def _pwl(x, IN, t, off_xs, off_ys, off_sa, off_sb, nk, off_flag):
+    # 2-D indexing throughout: array views would cost a refcount each
+    j = 0
+    while j < nk and x >= IN[t, off_xs + j]:
+        j += 1
+    v = IN[t, off_sa + j] + IN[t, off_sb + j] * x
+    if IN[t, off_flag] == 0:  # flag column: no repeated knots
+        return v
+    for i in range(nk):
+        if IN[t, off_xs + i] == x:
+            if (i > 0 and IN[t, off_xs + i - 1] == x) or (i + 1 < nk and IN[t, off_xs + i + 1] == x):
+                if IN[t, off_ys + i] > v:
+                    v = IN[t, off_ys + i]
+    return v
+
+
+@_njit
+def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg):
+    """Aggregated value and slope at ym over the active sets."""
+    o_xs = 1
+    o_sa = 1 + Kout
+    o_sb = o_sa + Kout + 1
+    best_v = 0.0
+    best_s = 0.0
+    first = True
+    for q in range(na):
+        k = sett[q]
+        nk = int(OUT[k, 0])
+        j = 0
+        while j < nk and ym >= OUT[k, o_xs + j]:
+            j += 1
+        b = OUT[k, o_sb + j]
+        mu = OUT[k, o_sa + j] + b * ym
+        c = lev[q]
+        if imp == 0:
+            if mu >= c:
+                v = c
+                s = 0.0
+            else:
+                v = mu
+                s = b
+        else:
+            v = c * mu
+            s = c * b
+        if agg == 0:
+            if first or v > best_v:
+                best_v = v
+                best_s = s
+                first = False
+        else:
+            best_v += v
+            best_s += s
+    return best_v, best_s
+
+
+@_njit
+def _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl):
+    n_in = int(P[_P_NIN])
+    Ti = int(P[_P_TI])
+    Kin = int(P[_P_KIN])
+    Kout = int(P[_P_KOUT])
+    S = int(P[_P_S])
+    Hm = int(P[_P_HM])
+    R = int(P[_P_R])
+    and_op = int(P[_P_AND])
+    or_op = int(P[_P_OR])
+    imp = int(P[_P_IMP])
+    agg = int(P[_P_AGG])
+    method = int(P[_P_DEF])
+    lo = P[_P_LO]
+    hi = P[_P_HI]
+    default = P[_P_DEFAULT]
+    nst = int(P[_P_NST])
+    nsets = int(P[_P_NSETS])
+    # ---- fuzzify (IN row: nk, var, xs[K], ys[K], sa[K+1], sb[K+1])
+    for t in range(Ti):
+        mu[t] = _pwl(X[n, int(IN[t, 1])], IN, t, 2, 2 + Kin, 2 + 2 * Kin, 3 + 3 * Kin, int(IN[t, 0]), 4 + 4 * Kin)
+    # ---- fire and levels (RUL row: ant[n_in], conn, cons, w)
+    for s in range(nsets):
+        levs[s] = 0.0
+    for r in range(R):
+        conn = RUL[r, n_in]
+        f = 1.0 if conn == 0 else 0.0
+        for i in range(n_in):
+            a = int(RUL[r, i])
+            if a == 0:
+                continue
+            m = mu[a - 1] if a > 0 else 1.0 - mu[-a - 1]
+            if conn == 0:
+                if and_op == 0:
+                    f = m if m < f else f
+                else:
+                    f = f * m
+                if f == 0.0:
+                    break  # min/prod of memberships: stays 0
+            else:
+                if or_op == 0:
+                    f = m if m > f else f
+                else:
+                    f = f + m - f * m
+        f = f * RUL[r, n_in + 2]
+        if agg == 0:
+            k = int(RUL[r, n_in + 1])
+            if f > levs[k]:
+                levs[k] = f
+        else:
+            levs[r] = f
+    na = 0
+    for s in range(nsets):
+        if levs[s] > 0:
+            lev[na] = levs[s]
+            sett[na] = s if agg == 0 else int(RUL[s, n_in + 1])
+            na += 1
+    if na == 0:
+        return default
+    # ---- candidates (OUT row: nk, xs[K], sa[K+1], sb[K+1], ns, seg[S*4], nh, h[Hm])
+    o_ns = 1 + Kout + 2 * (Kout + 1)
+    o_seg = o_ns + 1
+    o_nh = o_seg + 4 * S
+    o_h = o_nh + 1
+    # static candidates only inside the hull of the active sets' supports
+    # (equivalent to clipping them onto the hull: zero-length pieces)
+    o_sup = o_h + Hm
+    smin = hi
+    smax = lo
+    for s in range(na):
+        k = sett[s]
+        smin = min(smin, OUT[k, o_sup])
+        smax = max(smax, OUT[k, o_sup + 1])
+    smin = min(max(smin, lo), hi)
+    smax = max(min(smax, hi), smin)
+    nc = 0
+    cand[nc] = smin
+    cand[nc + 1] = smax
+    nc = 2
+    for i in range(nst):
+        if ST[i] > smin and ST[i] < smax:
+            cand[nc] = ST[i]
+            nc += 1
+    for s in range(na):
+        ks = sett[s]
+        g = 1.0 if imp == 0 else lev[s]
+        for q in range(int(OUT[ks, o_ns])):
+            x0 = OUT[ks, o_seg + 4 * q]
+            x1 = OUT[ks, o_seg + 4 * q + 1]
+            a = OUT[ks, o_seg + 4 * q + 2] * g
+            b = OUT[ks, o_seg + 4 * q + 3] * g
+            for r in range(na):
+                if agg != 0 and r != s:
+                    continue
+                kr = sett[r]
+                nh = int(OUT[kr, o_nh])
+                for li in range(nh + 1):
+                    if imp == 0:
+                        if li == 0:
+                            L = lev[r]
+                        else:
+                            L = OUT[kr, o_h + li - 1]
+                            if not L < lev[r]:
+                                continue
+                    else:
+                        if li == 0:
+                            continue
+                        L = lev[r] * OUT[kr, o_h + li - 1]
+                    if imp == 0 and L > lev[s]:
+                        continue  # s's sloped part stays below its own level
+                    xc = (L - a) / b
+                    if xc >= x0 and xc <= x1:
+                        cand[nc] = min(max(xc, smin), smax)
+                        nc += 1
+            if imp == 1 and agg == 0:
+                for r in range(s + 1, na):
+                    kr = sett[r]
+                    gr = lev[r]
+                    for q2 in range(int(OUT[kr, o_ns])):
+                        y0 = OUT[kr, o_seg + 4 * q2]
+                        y1 = OUT[kr, o_seg + 4 * q2 + 1]
+                        c2 = OUT[kr, o_seg + 4 * q2 + 2] * gr
+                        d2 = OUT[kr, o_seg + 4 * q2 + 3] * gr
+                        if b != d2:
+                            xc = (c2 - a) / (b - d2)
+                            if xc >= x0 and xc <= x1 and xc >= y0 and xc <= y1:
+                                cand[nc] = min(max(xc, smin), smax)
+                                nc += 1
+    npass = 2 if agg == 2 else 1
+    npc = 0
+    for ps in range(npass):
+        _isort(cand, nc)
+        npc = nc - 1
+        agg_eval = 0 if agg == 0 else 1
+        for i in range(npc):
+            t0 = cand[i]
+            h = cand[i + 1] - t0
+            ym = t0 + 0.5 * h
+            v, sl = _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg_eval)
+            pt0[i] = t0
+            ph[i] = h
+            pym[i] = ym
+            pm[i] = v
+            psl[i] = sl
+        if agg == 2:
+            if ps == 0:
+                nc0 = nc
+                for i in range(npc):
+                    if psl[i] != 0:
+                        yc = pym[i] + (1.0 - pm[i]) / psl[i]
+                        if yc > pt0[i] and yc < pt0[i] + ph[i]:
+                            cand[nc] = yc
+                            nc += 1
+                if nc == nc0:
+                    break
+    if agg == 2:
+        for i in range(npc):
+            if pm[i] >= 1.0:
+                pm[i] = 1.0
+                psl[i] = 0.0
+    return _defuzz(pt0, ph, pym, pm, psl, npc, method, default)
+
+
+@_njit
+def _isort(a, n):
+    # insertion sort: faster than np.sort for the ~30 candidates of a point
+    for i in range(1, n):
+        v = a[i]
+        j = i - 1
+        while j >= 0 and a[j] > v:
+            a[j + 1] = a[j]
+            j -= 1
+        a[j + 1] = v
+
+
+@_njit
+def _defuzz(t0, h, ym, m, sl, n, method, default):
+    if method == 0:
+        area = 0.0
+        mom = 0.0
+        for i in range(n):
+            mh = m[i] * h[i]
+            area += mh
+            mom += mh * ym[i] + sl[i] * (h[i] * h[i] * h[i]) * (1.0 / 12.0)
+        return mom / area if area > 0 else default
+    area = 0.0
+    for i in range(n):
+        if h[i] > 0:
+            area += m[i] * h[i]
+    if not area > 0:
+        return default
+    if method == 1:
+        target = 0.5 * area
+        F = 0.0
+        for i in range(n):
+            if not h[i] > 0:
+                continue
+            mh = m[i] * h[i]
+            if F + mh >= target:
+                rem = target - F
+                v0 = m[i] - 0.5 * sl[i] * h[i]
+                den = v0 + np.sqrt(max(v0 * v0 + 2.0 * sl[i] * rem, 0.0))
+                u = 2.0 * rem / den if den > 0 else 0.0
+                return t0[i] + min(max(u, 0.0), h[i])
+            F += mh
+        return t0[n - 1] + h[n - 1]
+    hmax = -np.inf
+    for i in range(n):
+        if h[i] > 0:
+            v0 = m[i] - 0.5 * sl[i] * h[i]
+            v1 = m[i] + 0.5 * sl[i] * h[i]
+            hmax = max(hmax, v0, v1)
+    thr = hmax - 1e-10
+    som = np.nan
+    lom = np.nan
+    L = 0.0
+    Ly = 0.0
+    for i in range(n):
+        if not h[i] > 0:
+            continue
+        v0 = m[i] - 0.5 * sl[i] * h[i]
+        v1 = m[i] + 0.5 * sl[i] * h[i]
+        if max(v0, v1) >= thr:
+            if som != som:
+                som = t0[i] if v0 >= thr else t0[i] + h[i]
+            lom = t0[i] + h[i] if v1 >= thr else t0[i]
+        if v0 >= thr and v1 >= thr:
+            L += h[i]
+            Ly += h[i] * ym[i]
+    if method == 3:
+        return som
+    if method == 4:
+        return lom
+    return Ly / L if L > 0 else 0.5 * (som + lom)
+
+
+@_njit
+def _bufs(P):
+    Ti = int(P[_P_TI])
+    nsets = int(P[_P_NSETS])
+    C = int(P[_P_CMAX])
+    return (np.empty(Ti), np.empty(nsets), np.empty(nsets), np.empty(nsets, np.int64), np.empty(C),
+            np.empty(C), np.empty(C), np.empty(C), np.empty(C), np.empty(C))
+
+
+@_njit
+def batch(X, IN, OUT, RUL, ST, P, out):
+    mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
+    for n in range(X.shape[0]):
+        out[n] = _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+    return out
+
+
+@_njit
+def scalar2(x0, x1, IN, OUT, RUL, ST, P):
+    mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
+    x = np.empty((1, 2))
+    x[0, 0] = x0
+    x[0, 1] = x1
+    return _point(x, 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+
+
+@_njit
+def scalarn(x, IN, OUT, RUL, ST, P):
+    mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
+    return _point(x.reshape(1, -1), 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+
+
+class NumbaKernel:
+    """Packed tables of one exact-PWL Mamdani system and its numba entry points."""
+
+    def __init__(self, fis):
+        from . import _kernel as K
+
+        tin, tout = fis._tin, fis._tout
+        Ti, Kin = tin.XS.shape
+        IN = np.zeros((Ti, 5 + 4 * Kin))
+        IN[:, 0] = tin.NK
+        IN[:, 1] = tin.term_var
+        IN[:, 2 : 2 + Kin] = tin.XS
+        IN[:, 2 + Kin : 2 + 2 * Kin] = tin.YS
+        IN[:, 2 + 2 * Kin : 3 + 3 * Kin] = tin.SA
+        IN[:, 3 + 3 * Kin : 4 + 4 * Kin] = tin.SB
+        IN[:, 4 + 4 * Kin] = [float(np.any(np.diff(xs[:n]) == 0)) for xs, n in zip(tin.XS, tin.NK)]
+        T, Kout = tout.XS.shape
+        S = tout.SEG.shape[1]
+        Hm = tout.H.shape[1]
+        OUT = np.zeros((T, 1 + Kout + 2 * (Kout + 1) + 1 + 4 * S + 1 + Hm + 2))
+        OUT[:, 0] = tout.NK
+        OUT[:, 1 : 1 + Kout] = tout.XS
+        o = 1 + Kout
+        OUT[:, o : o + Kout + 1] = tout.SA
+        o += Kout + 1
+        OUT[:, o : o + Kout + 1] = tout.SB
+        o += Kout + 1
+        OUT[:, o] = tout.NS
+        OUT[:, o + 1 : o + 1 + 4 * S] = np.nan_to_num(tout.SEG.reshape(T, -1), nan=0.0)
+        o += 1 + 4 * S
+        OUT[:, o] = tout.NH
+        OUT[:, o + 1 : o + 1 + Hm] = np.nan_to_num(tout.H, nan=0.0)
+        OUT[:, o + 1 + Hm] = tout.SUP[:, 0]
+        OUT[:, o + 2 + Hm] = tout.SUP[:, 1]
+        n_in = len(fis.inputs)
+        R = len(fis.rules)
+        RUL = np.zeros((R, n_in + 3))
+        RUL[:, :n_in] = fis._ant
+        RUL[:, n_in] = fis._conn
+        RUL[:, n_in + 1] = fis._cons
+        RUL[:, n_in + 2] = fis._w
+        ST = np.ascontiguousarray(fis._static, float)
+        nsets = T if fis._agg == 0 else R
+        # candidate bound: static + (sets * S) * (sets * (Hm + 1)) + pairs * S^2, doubled for bounded sum
+        cmax = len(ST) + nsets * S * nsets * (Hm + 1) + nsets * nsets * S * S + 4
+        cmax *= 2
+        P = np.zeros(19)
+        P[:] = [n_in, Ti, Kin, T, Kout, S, Hm, R, fis._and, fis._or, fis._imp, fis._agg, fis._defuzz_code,
+                fis._dom[0], fis._dom[1], fis.default, len(ST), nsets, cmax]
+        self.tables = (IN, OUT, RUL, ST, P)
+        self.n_in = n_in
+        self._K = K
+
+    def batch(self, X):
+        X = np.ascontiguousarray(X, float)
+        return batch(X, *self.tables, np.empty(X.shape[0]))
+
+    def scalar(self, xs):
+        if self.n_in == 2:
+            return scalar2(xs[0], xs[1], *self.tables)
+        return scalarn(np.array(xs, float), *self.tables)

@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+import spherectl.fuzzy as F
+
+pytest.importorskip("numba")
+
+COMBOS = [
+    {},
+    {"implication": "prod"},
+    {"aggregation": "sum"},
+    {"aggregation": "bounded_sum"},
+    {"implication": "prod", "aggregation": "bounded_sum"},
+    {"and_method": "prod"},
+    {"defuzzification": "bisector"},
+    {"defuzzification": "mom"},
+    {"defuzzification": "som"},
+    {"defuzzification": "lom"},
+    {"defuzz_domain": "universe"},
+]
+
+
+def _paper_like(backend, **kw):
+    from spherectl.fuzzy.paper import EDOT_LABELS, E_LABELS, TAU_LABELS, load_table1
+
+    _, _, table = load_table1()
+    e = F.LinguisticVariable.evenly_spaced("e", (-1, 1), E_LABELS)
+    d = F.LinguisticVariable.evenly_spaced("edot", (-6, 6), EDOT_LABELS)
+    t = F.LinguisticVariable.evenly_spaced("tau", (-85, 85), TAU_LABELS)
+    kw.setdefault("defuzz_domain", "support")
+    return F.MamdaniFIS([e, d], t, F.rule_table([e, d], t, table), backend=backend, **kw)
+
+
+@pytest.mark.parametrize("kw", COMBOS, ids=lambda k: "-".join(f"{a}={b}" for a, b in k.items()) or "paper")
+def test_numba_equals_numpy(kw):
+    rng = np.random.default_rng(7)
+    e, d = rng.uniform(-1.1, 1.1, 3000), rng.uniform(-6.5, 6.5, 3000)
+    a, b = _paper_like("numba", **kw), _paper_like("numpy", **kw)
+    assert a.backend == "numba" and b.backend == "numpy"
+    np.testing.assert_allclose(a(e, d), b(e, d), rtol=0, atol=1e-12)
+    for x, y in [(0.3, 1.2), (0.0, 0.0), (-1.0, 6.0), (1.0, -6.0), (0.5, 2.0)]:
+        assert abs(a(x, y) - b(x, y)) < 1e-12
+
+
+def test_numba_general_rules_not_or_weights_shoulders_jumps():
+    x = F.LinguisticVariable("x", (0, 10), {"lo": F.Triangle(0, 0, 5), "mid": F.Trapezoid(2, 4, 6, 8),
+                                            "drop": F.PiecewiseLinear([3, 3, 6], [0.2, 0.9, 0.0]),
+                                            "hi": F.RightShoulder(5, 10)})
+    y = F.LinguisticVariable("y", (-1, 1), F.evenly_spaced_triangles((-1, 1), ["n", "z", "p"]))
+    z = F.LinguisticVariable("z", (0, 20), {"a": F.Trapezoid(0, 0, 4, 8), "b": F.Triangle(5, 10, 15),
+                                            "c": F.PiecewiseLinear([10, 12, 16, 20], [0, 0.6, 0.6, 1.0])})
+    rules = ["if x is lo or y is n then z is a", "if x is drop then z is b", "if x is not mid and y is z then z is b with 0.7",
+             "if x is hi then z is c", "if y is p and x is mid then z is c with 0.4"]
+    rng = np.random.default_rng(8)
+    X, Y = rng.uniform(-1, 11, 4000), rng.uniform(-1.2, 1.2, 4000)
+    X[:10] = [0, 5, 2, 4, 6, 8, 10, 3, 3, 5]  # knots / vertical edges (0 and 3)
+    for kw in COMBOS:
+        a = F.MamdaniFIS([x, y], z, rules, backend="numba", **{k: v for k, v in kw.items() if k != "defuzz_domain"})
+        b = F.MamdaniFIS([x, y], z, rules, backend="numpy", **{k: v for k, v in kw.items() if k != "defuzz_domain"})
+        np.testing.assert_allclose(a(X, Y), b(X, Y), rtol=0, atol=1e-12, err_msg=str(kw))
+
+
+def test_backend_argument():
+    fis = F.paper_fis(backend="numpy")
+    assert fis.backend == "numpy"
+    fis2 = F.paper_fis(backend="auto")
+    assert fis2.backend == "numba"
+    assert fis2(0.3, 1.2, backend="numpy") == pytest.approx(fis2(0.3, 1.2), abs=1e-12)
+    with pytest.raises(ValueError, match="backend"):
+        F.paper_fis(backend="cuda")

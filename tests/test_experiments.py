@@ -1,0 +1,89 @@
+"""Experiments: scenario validation, reproducible tables, verdicts computed from numbers."""
+import numpy as np
+import pytest
+
+from spherectl.experiments import (
+    FIGURES, Scenario, ScenarioResult, claim_verdicts, comparison_scenarios, reference_torque, reproduce, run,
+    run_table, table_csv,
+)
+from spherectl.motor import MotorParams
+
+
+def test_scenario_validation():
+    with pytest.raises(ValueError, match="t_start"):
+        Scenario("x", "smc", T=1.0, t_start=2.0)
+    with pytest.raises(ValueError, match="noise_fraction"):
+        Scenario("x", "smc", noise_fraction=-0.1)
+    with pytest.raises(ValueError, match="actuator"):
+        Scenario("x", "smc", actuator="hydraulic")
+    with pytest.raises(ValueError, match="unknown controller"):
+        run(Scenario("x", "lqg", T=0.1, t_start=0.0))
+
+
+def test_uncertain_scenario_scales_the_plant_not_the_model():
+    s = FIGURES["fig2_smc_uncertain_noise"]
+    assert s.plant_params.Ia == pytest.approx(1.3 * MotorParams.default().Ia)
+    assert s.nominal == MotorParams.default()
+
+
+def test_reference_torque_is_the_inverse_dynamics_of_the_circle():
+    tau = reference_torque(Scenario("x", "ctc"))
+    assert tau.shape == (4000, 3)
+    # steady circle: the alpha and beta torques are periodic with zero mean over a period (to discretisation)
+    assert np.all(np.abs(tau.mean(0)[:2]) < 1e-3 * np.abs(tau).max())
+
+
+def test_comparison_table_rerun_gives_identical_csv():
+    scen = [s.replace(T=0.6, t_start=0.3) for s in comparison_scenarios()][::3]
+    a = table_csv(run_table(scen))
+    b = table_csv(run_table(scen))
+    assert a == b
+    assert a.count("\n") == len(scen) + 1 and ",ok," in a
+
+
+def _fake(name, **m):
+    base = {"rms_e_deg": 1.0, "chatter_tv": 1.0, "chatter_hf": 0.1, "status": "ok"}
+    ctrl = name.split("/")[0]
+    return ScenarioResult(Scenario(name, ctrl if ctrl != "lambda" else "proposed"), None, {**base, **m})
+
+
+def _lam(lams, conv, unstable):
+    out = []
+    for lam, c, u in zip(lams, conv, unstable):
+        r = ScenarioResult(Scenario(f"l{lam}", "proposed", gains={"lam": lam}), None,
+                           {"t_conv": c, "unstable": u, "status": "ok"})
+        out.append(r)
+    return out
+
+
+def _lyap(frac):
+    return {k: ScenarioResult(Scenario(k, k), None, {"v_decrease_fraction": f, "v_samples": 100, "v_ratio": 0.1})
+            for k, f in (("proposed-adaptive", frac), ("smc-bl", 1.0))}
+
+
+def test_verdicts_follow_the_numbers():
+    table = [_fake("smc/nominal", chatter_tv=50.0, chatter_hf=0.9), _fake("proposed/nominal", chatter_tv=0.1),
+             _fake("smc/uncertain+noise", rms_e_deg=0.5), _fake("proposed/uncertain+noise", rms_e_deg=0.1)]
+    lam_ok = {"proposed": _lam([1, 10, 100], [2.0, 1.0, np.inf], [False, False, True])}
+    v = {c["claim"]: c["verdict"] for c in claim_verdicts(table, lam_ok, _lyap(0.99))}
+    assert v == {1: "holds", 2: "holds", 3: "holds", 4: "holds"}
+    # flip every piece of evidence
+    table[1].metrics["chatter_tv"] = 20.0
+    table[3].metrics["rms_e_deg"] = 0.9
+    lam_partial = {"proposed": _lam([1, 10, 100, 1000], [2.0, 1.0, 1.5, np.inf], [False, False, False, True])}
+    v = {c["claim"]: c["verdict"] for c in claim_verdicts(table, lam_partial, _lyap(0.5))}
+    assert v == {1: "does not hold", 2: "does not hold", 3: "partially holds", 4: "does not hold"}
+    lam_bad = {"proposed": _lam([1, 10], [1.0, 2.0], [False, False])}
+    assert claim_verdicts(table, lam_bad, _lyap(0.5))[2]["verdict"] == "does not hold"
+
+
+def test_reproduce_quick_writes_everything_and_its_csv_reruns_identically(tmp_path):
+    res = reproduce(tmp_path, quick=True, log=lambda *a: None, actuator=False)
+    for name in ("results.csv", "report.md", "fig1_proposed_nominal.png", "fig2_smc_uncertain_noise.svg",
+                 "shaft_path.png", "lambda_sweep_proposed.png", "fis_surface.png", "compare_rms.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    report = (tmp_path / "report.md").read_text()
+    for c in res["claims"]:
+        assert f"Verdict: {c['verdict']}" in report
+    rerun = table_csv(run_table([s.replace(T=1.0, t_start=0.5) for s in comparison_scenarios()]))
+    assert rerun == (tmp_path / "results.csv").read_text()

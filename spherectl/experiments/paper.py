@@ -42,7 +42,7 @@ def comparison_scenarios(T=8.0, t_start=4.0):
             for c in TABLE_CONTROLLERS for label, u, n in CONDITIONS]
 
 
-LAMBDAS = (2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0)
+LAMBDAS = (2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 640.0, 2560.0)
 LAMBDA_CONTROLLERS = ("proposed", "smc-bl")
 LAMBDA_OFFSET_DEG = 5.0
 CONV_BAND_DEG = 0.5

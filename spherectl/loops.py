@@ -105,6 +105,11 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
     True
     """
     blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator)
+    return _wire(blocks, name, dt)
+
+
+def _wire(blocks, name, dt=None):
+    """Check sample times, continuous-time discontinuities and wiring, then interconnect by name."""
     common_dt = _check_dt(blocks, dt)
     if not common_dt:
         rough = [b.name for b in blocks if getattr(getattr(b, "kernel", None), "discontinuous", False)]
@@ -114,7 +119,8 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
                              "dt=1e-3) or a boundary-layer law ('sat'/'tanh').")
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    return control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name, check_unused=False)
+    return control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
+                                check_unused=False, dt=common_dt)
 
 
 def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None):
@@ -170,8 +176,4 @@ def replace_block(loop, new_block, name=None):
     if target not in names:
         raise KeyError(f"no block named {target!r} in the loop; blocks are {names}")
     blocks = [new_block if s.name == target else s for s in loop.syslist]
-    dt = _check_dt(blocks, None)
-    check_wiring(blocks)
-    outputs = [lab for b in blocks for lab in b.output_labels]
-    return control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=loop.name,
-                                check_unused=False, dt=dt if dt else 0)
+    return _wire(blocks, loop.name)

@@ -365,8 +365,7 @@ def control_energy(t, tau, t_start=None, *, axis_total=False):
     2.5
     """
     t, tau, _ = _prepare(t, tau, "tau", t_start)
-    f, ax = _integrand(tau, axis_total, square=True)
-    return _integrate(t, f, ax)
+    return ise(t, tau, axis_total=axis_total)  # the same integral, of the torque
 
 
 # ---------------------------------------------------------------- chattering

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._validation import as_vec3
 from ..blocks import Kernel, make_block
-from ..motor.dynamics import _bias, _inertia
+from ..motor.dynamics import _inverse
 from ..motor.params import MotorParams, ParamBatch, coefficients
 from .common import split
 
@@ -35,9 +35,7 @@ class InverseDynamicsKernel(Kernel):
 
     def output(self, t, x, u):
         qdd_d, e, edot, q, qdot = split(u, 3, 3, 3, 3, 3)
-        c = coefficients(self.params)
-        a = qdd_d + self.kd * edot + self.kp * e
-        return np.einsum("...ij,...j->...i", _inertia(q, c), a) + _bias(q, qdot, c)
+        return _inverse(q, qdot, qdd_d + self.kd * edot + self.kp * e, coefficients(self.params))
 
 
 def _nominal(p):

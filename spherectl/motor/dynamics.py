@@ -84,6 +84,11 @@ def _forward(q, qd, tau, c, tol=SINGULAR_COS):
     return out
 
 
+def _inverse(q, qd, qdd, c):
+    """``H(q) qdd + N(q, qdot)`` without argument checks."""
+    return np.einsum("...ij,...j->...i", _inertia(q, c), qdd) + _bias(q, qd, c)
+
+
 def _inertia(q, c):
     Ia, Ip = c[0], c[1]
     sb, cb = np.sin(q[..., 1]), np.cos(q[..., 1])
@@ -194,8 +199,7 @@ def inverse_dynamics(q, qdot, qddot, params):
     """Generalised torque ``tau = H qdd + N`` that produces ``qddot``."""
     q, qd = _qv(q, qdot)
     qdd = as_float_array(qddot, "qddot", shape_tail=(3,))
-    c = coefficients(params)
-    return np.einsum("...ij,...j->...i", _inertia(q, c), qdd) + _bias(q, qd, c)
+    return _inverse(q, qd, qdd, coefficients(params))
 
 
 def kinetic_energy(q, qdot, params):

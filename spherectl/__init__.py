@@ -20,7 +20,7 @@ from .motor import (
 )
 from .motor import condition_number as torque_condition_number
 
-from . import controllers, fuzzy, signals
+from . import analysis, controllers, experiments, fuzzy, motor, plotting, signals, sim
 from .signals import references
 from .controllers import Controller, controller, PRESETS
 from .loops import closed_loop, replace_block
@@ -29,7 +29,8 @@ from .sim.simulate import simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "SingularOrientationError", "controllers", "fuzzy", "signals", "references",
+    "SingularOrientationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
+    "sim", "references",
     "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "simulate",
     "MotorParams", "spherical_motor", "linearize_plant",
     "rotation_matrix", "euler_from_matrix", "shaft_direction", "euler_from_pointing",

@@ -1,31 +1,12 @@
 """Small argument validators shared by the fuzzy subpackage (no fuzzy math here)."""
 from __future__ import annotations
 
-import math
-import numbers
+from .._validation import check_finite_scalar as real  # noqa: F401  (one scalar validator project-wide)
+from .._validation import check_positive as positive  # noqa: F401
 
-import numpy as np
-
-__all__ = ["real", "positive", "check_name"]
+__all__ = ["real", "positive", "check_name", "universe"]
 
 RESERVED_NAMES = frozenset({"strict", "backend"})
-
-
-def real(value, what: str) -> float:
-    """Return ``value`` as a finite float, TypeError/ValueError naming ``what``."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{what} must be a real number, got {type(value).__name__} {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{what} must be finite, got {v!r}")
-    return v
-
-
-def positive(value, what: str) -> float:
-    v = real(value, what)
-    if v <= 0.0:
-        raise ValueError(f"{what} must be > 0, got {v!r}")
-    return v
 
 
 def check_name(name, what: str) -> str:

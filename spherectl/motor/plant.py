@@ -9,6 +9,7 @@ import numpy as np
 
 from .._validation import check_positive
 from ..blocks import Kernel, make_block, signal_names
+from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS
 from .params import MotorParams, ParamBatch, coefficients
@@ -47,6 +48,33 @@ class MotorKernel(Kernel):
         return u[..., :3] + u[..., 3:6] if self.disturbance else u[..., :3]
 
     def update(self, t, x, u):
+        tau = self.torque(u)
+        if not self.dt:
+            return self.deriv(x, tau)
+        if _numba_plant.use_numba():
+            xn, bad = self.step_masked(x, tau)
+            if np.any(bad):
+                return self.update_numpy(t, x, u)  # raises SingularOrientationError with the reference message
+            return xn
+        return self.update_numpy(t, x, u)
+
+    def step_masked(self, x, tau):
+        """Compiled sampled step (numba) of ``x`` under the applied torque ``tau``, without raising.
+
+        Returns ``(x_next, bad)``; ``bad`` flags rows that met ``|cos(beta)| < tol``
+        at some RK4 stage (their ``x_next`` is meaningless). Needs ``dt > 0`` and numba.
+        """
+        cache = self.__dict__.get("_nb_cache")  # not a field (frozen-dataclass safe, rebuilt by batched())
+        if cache is None:
+            c = coefficients(self.params)
+            cache = self.__dict__["_nb_cache"] = (c, _numba_plant.coefficient_shape(c), {})
+        c, cshape, rows = cache
+        return _numba_plant.rk4_zoh(x, tau, c, float(self.dt / self.substeps), int(self.substeps), float(self.tol),
+                                    rows=lambda s: rows[s] if s in rows else rows.setdefault(
+                                        s, _numba_plant.coefficient_rows(c, s)), cshape=cshape)
+
+    def update_numpy(self, t, x, u):
+        """The NumPy reference of :meth:`update` (next state for ``dt > 0``)."""
         tau = self.torque(u)
         if not self.dt:
             return self.deriv(x, tau)

@@ -1,4 +1,4 @@
-"""Fused evaluation of an interconnected loop through its blocks' NumPy kernels.
+"""Fused evaluation of an interconnected loop through its blocks' kernels.
 
 python-control evaluates an ``InterconnectedSystem`` by iterating every
 subsystem's output function until the signals stop changing, several times
@@ -11,6 +11,15 @@ calls each block's kernel directly. The same object runs one scenario
 Sampled-data loops (``dt > 0``) step exactly as python-control does: outputs
 at ``t_k`` from ``x_k``, then ``x_{k+1} = f(t_k, x_k, u_k)``; continuous loops
 integrate the fused right-hand side with ``scipy.integrate.solve_ivp``.
+
+Speed (sampled loops): time-only source blocks (references, disturbances:
+no states, no inputs, with a vectorised ``kernel.evaluate(t)``) are
+evaluated once per block of time steps instead of once per step (their
+values can differ from the per-step evaluation in the last bit, since NumPy
+may use SIMD ``sin``/``cos`` on arrays; pass ``precompute=False`` for a
+bit-for-bit replica of python-control); block inputs are gathered by slices
+where the wiring allows; and the plant's RK4 step runs compiled when numba is
+available (see :mod:`spherectl.motor._numba_plant`).
 """
 from __future__ import annotations
 
@@ -21,6 +30,9 @@ from scipy.integrate import solve_ivp
 from ..blocks import Kernel, KernelSystem
 
 __all__ = ["FusedLoop", "UnsupportedBlock"]
+
+#: Upper bound (floats) of the buffer of precomputed source values per time block.
+SOURCE_BUFFER = 2_000_000
 
 
 class UnsupportedBlock(TypeError):
@@ -42,6 +54,14 @@ class _LTIKernel(Kernel):
         return x @ self.A.T + u @ self.B.T
 
 
+def _as_slice(idx):
+    """A slice equal to the integer index array ``idx`` when it is a contiguous ascending range."""
+    idx = np.asarray(idx)
+    if idx.size and np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
 class FusedLoop:
     """A loop prepared for fused (single-pass, kernel-level) evaluation.
 
@@ -53,6 +73,9 @@ class FusedLoop:
     kernels : dict, optional
         ``{block_name: kernel}`` replacing blocks' kernels, e.g. with
         batch-stacked parameters (see :meth:`spherectl.blocks.Kernel.batched`).
+    precompute : bool
+        Evaluate time-only source blocks on blocks of time steps in sampled
+        simulations (default True; see the module docstring).
 
     Raises
     ------
@@ -60,14 +83,16 @@ class FusedLoop:
         If a block is neither a spherectl kernel block nor LTI, or the loop has inputs.
     """
 
-    def __init__(self, loop, kernels=None):
+    def __init__(self, loop, kernels=None, *, precompute=True):
         if not isinstance(loop, control.InterconnectedSystem):
             raise UnsupportedBlock(f"fused simulation needs an InterconnectedSystem, got {type(loop).__name__}")
         if loop.ninputs:
             raise UnsupportedBlock("fused simulation handles loops without external inputs only")
         kernels = dict(kernels or {})
         self.loop = loop
+        self.precompute = bool(precompute)
         self.dt = 0.0 if loop.dt in (0, None, True) else float(loop.dt)
+        self.names = [sys.name for sys in loop.syslist]
         self.kernels, self.xs, self.us, self.ys = [], [], [], []
         x_off = u_off = y_off = 0
         for sys in loop.syslist:
@@ -92,6 +117,8 @@ class FusedLoop:
         cmap = np.asarray(loop.connect_map, float)
         self.order = self._order(cmap)
         self.late = [i for i, k in enumerate(self.kernels) if not k.feedthrough and self.us[i].stop > self.us[i].start]
+        self.stateful = [i for i in range(len(self.kernels)) if self.xs[i].stop > self.xs[i].start]
+        self.ninputs = [s.stop - s.start for s in self.us]
         # per-block gather of its inputs from the concatenated block outputs
         self.gather = []
         for i in range(len(self.kernels)):
@@ -99,7 +126,7 @@ class FusedLoop:
             cols = np.flatnonzero(np.any(M != 0, axis=0))
             one_hot = np.all(np.count_nonzero(M, axis=1) == 1) and np.all(M[M != 0] == 1)
             if one_hot and M.shape[0]:
-                self.gather.append(("index", np.argmax(M != 0, axis=1)))
+                self.gather.append(("index", _as_slice(np.argmax(M != 0, axis=1))))
             else:
                 self.gather.append(("matrix", (cols, M[:, cols].T)))
         om = np.asarray(loop.output_map, float)
@@ -109,7 +136,11 @@ class FusedLoop:
         if not np.any(self.out_from_u):
             rows_one = np.all(np.count_nonzero(self.out_from_y, axis=1) == 1) and np.all(self.out_from_y[self.out_from_y != 0] == 1)
             if rows_one:
-                self._select = np.argmax(self.out_from_y != 0, axis=1)
+                self._select = _as_slice(np.argmax(self.out_from_y != 0, axis=1))
+        # time-only source blocks (no states, no inputs, vectorised evaluate)
+        self.sources = [i for i, k in enumerate(self.kernels)
+                        if self.xs[i].stop == self.xs[i].start and self.ninputs[i] == 0
+                        and callable(getattr(k, "evaluate", None))]
 
     def _order(self, cmap):
         n = len(self.kernels)
@@ -132,6 +163,21 @@ class FusedLoop:
                 order.append(i)
                 done.add(i)
         return order
+
+    def block_index(self, name):
+        """Position of the block called ``name`` in the loop."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise KeyError(f"no block named {name!r}; blocks are {self.names}") from None
+
+    def output_index(self, base, n=3):
+        """Columns of the loop outputs ``base[0..n-1]``."""
+        labels = list(self.loop.output_labels)
+        try:
+            return [labels.index(f"{base}[{i}]") for i in range(n)]
+        except ValueError:
+            raise KeyError(f"the loop has no outputs {base}[0..{n - 1}]") from None
 
     # ------------------------------------------------------------------ evaluation
     def signals(self, t, x):
@@ -158,10 +204,8 @@ class FusedLoop:
     def step(self, t, x, U):
         """State derivative (continuous) or next state (sampled) given the block inputs ``U``."""
         out = np.empty_like(x)
-        for i, k in enumerate(self.kernels):
-            xs = self.xs[i]
-            if xs.stop > xs.start:
-                out[..., xs] = k.update(t, x[..., xs], U[..., self.us[i]])
+        for i in self.stateful:
+            out[..., self.xs[i]] = self.kernels[i].update(t, x[..., self.xs[i]], U[..., self.us[i]])
         return out
 
     def outputs(self, Y, U):
@@ -174,20 +218,100 @@ class FusedLoop:
         Y, U = self.signals(t, x)
         return self.step(t, x, U)
 
+    # ------------------------------------------------------------------ fast sampled stepping
+    def source_block(self, t):
+        """Values of the source blocks on the time points ``t`` (a block of steps).
+
+        Returns a list aligned with :attr:`sources`, each ``(n, nout)`` or
+        ``(N, n, nout)`` for batched sources; empty when precomputation is off.
+        """
+        if not self.precompute:
+            return []
+        return [np.asarray(self.kernels[i].evaluate(t), float) for i in self.sources]
+
+    def source_block_length(self, batch=1):
+        """Time-block length keeping the source buffer below :data:`SOURCE_BUFFER` floats."""
+        width = sum(self.ys[i].stop - self.ys[i].start for i in self.sources) or 1
+        return int(np.clip(SOURCE_BUFFER // (width * max(1, batch)), 16, 1024))
+
+    def evaluate(self, t, x, Y, src=None, j=0):
+        """Fill ``Y`` (preallocated ``x.shape[:-1] + (ny,)``) with the block outputs at ``(t, x)``.
+
+        ``src`` is :meth:`source_block` of a block of time points and ``j``
+        the index of ``t`` in it. Returns the list of the inputs of the
+        stateful blocks (aligned with :attr:`stateful`), for :meth:`advance`.
+        """
+        srcpos = {}
+        if src:
+            for n, i in enumerate(self.sources):
+                v = src[n]
+                Y[..., self.ys[i]] = v[j] if v.ndim == 2 else v[:, j]
+                srcpos[i] = True
+        kernels, xs, ys, gather = self.kernels, self.xs, self.ys, self.gather
+        for i in self.order:
+            if i in srcpos:
+                continue
+            kind, g = gather[i]
+            if kind == "index":
+                u = Y[..., g]
+            else:
+                u = Y[..., g[0]] @ g[1]
+            Y[..., ys[i]] = kernels[i].output(t, x[..., xs[i]], u)
+        us = []
+        for i in self.stateful:
+            kind, g = gather[i]
+            us.append(Y[..., g] if kind == "index" else Y[..., g[0]] @ g[1])
+        return us
+
+    def advance(self, t, x, us, out=None):
+        """Next state (sampled loops) from :meth:`evaluate`'s block inputs; writes into ``out`` if given."""
+        if out is None:
+            out = np.empty_like(x)
+        for n, i in enumerate(self.stateful):
+            out[..., self.xs[i]] = self.kernels[i].update(t, x[..., self.xs[i]], us[n])
+        return out
+
+    def run_sampled(self, t, x0, *, record_states=True):
+        """Sampled simulation on ``t`` from ``x0`` (``(nx,)`` or ``(N, nx)``).
+
+        Returns ``(X, Yout)`` with time on axis -2: ``(..., n_t, nx)`` and ``(..., n_t, noutputs)``.
+        """
+        t = np.asarray(t, float)
+        x = np.array(x0, float)
+        batch = x.shape[:-1]
+        nt = t.size
+        X = np.empty(batch + (nt, self.nx)) if record_states else None
+        Yout = np.empty(batch + (nt, self.loop.noutputs))
+        Y = np.zeros(batch + (self.ny,))
+        blen = self.source_block_length(int(np.prod(batch)) if batch else 1)
+        sel = self._select
+        for k0 in range(0, nt, blen):
+            tb = t[k0:k0 + blen]
+            src = self.source_block(tb)
+            for j in range(tb.size):
+                k = k0 + j
+                tk = float(tb[j])
+                us = self.evaluate(tk, x, Y, src, j)
+                if record_states:
+                    X[..., k, :] = x
+                Yout[..., k, :] = Y[..., sel] if sel is not None else self.outputs(Y, self._u_full(Y))
+                if k + 1 < nt:
+                    x = self.advance(tk, x, us)
+        return X, Yout
+
+    def _u_full(self, Y):
+        U = np.zeros(Y.shape[:-1] + (self.nu,))
+        for i in range(len(self.kernels)):
+            if self.ninputs[i]:
+                U[..., self.us[i]] = self._inputs(i, Y)
+        return U
+
     def simulate(self, t, x0, *, rtol=1e-7, atol=1e-9, solver="RK45", max_step=None):
         """Simulate one scenario on the time points ``t``; returns ``control.TimeResponseData``."""
         t = np.asarray(t, float)
         x0 = np.asarray(x0, float)
         if self.dt:
-            X = np.empty((t.size, self.nx))
-            Yout = np.empty((t.size, self.loop.noutputs))
-            x = x0
-            for k, tk in enumerate(t):
-                Y, U = self.signals(tk, x)
-                X[k] = x
-                Yout[k] = self.outputs(Y, U)
-                if k + 1 < t.size:
-                    x = self.step(tk, x, U)
+            X, Yout = self.run_sampled(t, x0)
         else:
             kw = {"max_step": max_step} if max_step else {}
             sol = solve_ivp(self.rhs, (t[0], t[-1]), x0, t_eval=t, method=solver, rtol=rtol, atol=atol, **kw)

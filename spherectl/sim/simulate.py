@@ -70,6 +70,26 @@ def initial_state(loop, x0=None, t0=0.0):
         else:
             v = np.zeros(sys.nstates)
         x[off:off + sys.nstates] = v
+    return _settle(loop, x, t0, overrides)
+
+
+def _settle(loop, x, t0, overrides):
+    """Start settling blocks (derivative filters) at rest on their initial input, so that an initial
+    tracking error does not kick the filtered derivative; blocks named in ``overrides`` are left alone."""
+    settling = [(i, sys) for i, sys in enumerate(loop.syslist)
+                if getattr(getattr(sys, "kernel", None), "settles", False) and sys.name not in overrides]
+    if not settling:
+        return x
+    from .fused import FusedLoop, UnsupportedBlock
+
+    try:
+        fused = FusedLoop(loop)
+    except UnsupportedBlock:
+        return x
+    _, U = fused.signals(t0, x)
+    for i, sys in settling:
+        off = loop.state_offset[i]
+        x[off:off + sys.nstates] = sys.kernel.settled_state(U[fused.us[i]])
     return x
 
 

@@ -1,0 +1,87 @@
+"""Simulation benchmarks (pytest-benchmark). Run:
+
+    PYTHONPATH=. python -m pytest benchmarks/bench_sim.py --benchmark-only -q \
+        --benchmark-group-by=group --benchmark-columns=min,mean,rounds
+
+Every case sits next to its baseline in one group. Per-step numbers are
+printed in ``extra_info`` (us per loop step / per plant-step).
+"""
+import time
+
+import numpy as np
+import pytest
+
+import spherectl as sc
+from spherectl.motor import _numba_plant as nbp
+from spherectl.sim import FusedLoop, initial_state, monte_carlo, run_batch, time_grid
+
+DT = 1e-3
+
+
+def _fis():
+    try:
+        from spherectl.fuzzy import paper_fis
+
+        return paper_fis()
+    except Exception:  # fuzzy package not ready: use smc-bl
+        return None
+
+
+FIS = _fis()
+
+
+def paper_loop(compiled_fis=False, seed=1):
+    plant = sc.spherical_motor(dt=DT, disturbance=True)
+    ref = sc.references.circle(np.radians(20), 4.0, dt=DT)
+    dist = sc.signals.band_limited_white_noise(1e-9, 0.01, seed=seed, dt=DT)
+    if FIS is None:
+        ctrl = sc.controller("smc-bl", dt=DT)
+    else:
+        ctrl = sc.controller("proposed", dt=DT, fis=FIS.compile() if compiled_fis else FIS)
+    return sc.closed_loop(plant, ref, ctrl, disturbance=dist)
+
+
+# ---------------------------------------------------------------- single run: fused vs python-control
+@pytest.mark.benchmark(group="single-run proposed loop (per step)")
+@pytest.mark.parametrize("case", ["python-control 2s", "fused numpy 10s", "fused numba 10s"])
+def test_single_run(benchmark, case):
+    loop = paper_loop()
+    if case.startswith("python-control"):
+        T, method, be = 2.0, "python-control", "auto"
+    else:
+        T, method, be = 10.0, "fused", case.split()[1]
+    with nbp.backend(be):
+        sc.simulate(loop, 0.01, method=method)  # warm-up / compile
+        benchmark.pedantic(sc.simulate, args=(loop, T), kwargs={"method": method}, rounds=1, iterations=1)
+    benchmark.extra_info["us_per_step"] = benchmark.stats.stats.min / (T / DT) * 1e6
+
+
+# ---------------------------------------------------------------- batch engine vs N, numpy vs numba
+@pytest.mark.benchmark(group="batch engine (us per plant-step)")
+@pytest.mark.parametrize("be", ["numpy", "numba"])
+@pytest.mark.parametrize("N", [1, 100, 1000, 10000])
+def test_batch(benchmark, N, be):
+    loop = paper_loop(compiled_fis=True)
+    T = 0.2 if N <= 1000 else 0.1
+    seeds = np.arange(N)
+    with nbp.backend(be):
+        run_batch(loop, 0.005, {"disturbance.seed": seeds[:2]})
+        benchmark.pedantic(run_batch, args=(loop, T, {"disturbance.seed": seeds}), rounds=1, iterations=1)
+    benchmark.extra_info["us_per_plant_step"] = benchmark.stats.stats.min / (N * T / DT) * 1e6
+
+
+# ---------------------------------------------------------------- Dask: 1 vs 2 workers on a 1,000-run study
+@pytest.mark.benchmark(group="dask 1000-run study")
+@pytest.mark.parametrize("workers", [0, 1, 2])
+def test_dask(benchmark, workers):
+    loop = paper_loop(compiled_fis=True)
+    T, n, chunk = 0.5, 1000, 125
+    if workers == 0:
+        benchmark.pedantic(monte_carlo, args=(loop, T, n), kwargs={"chunk_size": chunk}, rounds=1, iterations=1)
+        return
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cl, distributed.Client(cl) as c:
+        monte_carlo(loop, 0.01, 2 * workers, chunk_size=1, client=c)  # warm the workers (imports, numba cache)
+        benchmark.pedantic(monte_carlo, args=(loop, T, n), kwargs={"chunk_size": chunk, "client": c},
+                           rounds=1, iterations=1)

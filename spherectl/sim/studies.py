@@ -1,0 +1,416 @@
+"""Studies over many scenarios: Monte Carlo and parameter sweeps, in-process or on Dask.
+
+:func:`run_study` splits a scenario set (see :mod:`spherectl.sim.batch`)
+into chunks of ``chunk_size`` scenarios, runs each chunk with
+:func:`~spherectl.sim.batch.run_batch` (metrics only) and returns a tidy
+:class:`Table`, one row per scenario. Without ``client``/``scheduler`` the
+chunks run in this process; with a ``dask.distributed`` client (or a
+scheduler address) they run as tasks on the cluster. Results do not depend
+on where or how chunked they ran: scenario rows are independent and the noise
+is counter-based, so a Dask study equals the local one bit for bit.
+
+With ``out_dir`` every finished chunk is written to ``out_dir/chunk_XXXXX.npz``
+(with a fingerprint of its scenarios and settings) and a rerun loads finished
+chunks instead of recomputing them (resume after an interruption).
+
+:func:`monte_carlo` and :func:`sweep` build the scenario sets of the two
+usual studies.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import os
+import pickle
+
+import numpy as np
+
+from ..motor import _numba_plant
+from ..motor.params import MotorParams, ParamBatch
+from .batch import _normalise, _progress, run_batch, scenario_count, take_scenarios
+
+__all__ = ["Table", "run_study", "monte_carlo", "sweep", "scenario_columns"]
+
+
+# ---------------------------------------------------------------- table
+
+class Table:
+    """A small column table: ``{name: 1-D numpy array}``, all of one length.
+
+    ``(N, k)`` columns are split into ``name[0] .. name[k-1]``.
+
+    Examples
+    --------
+    >>> t = Table({"a": [1, 2], "b": [[0.1, 0.2], [0.3, 0.4]]})
+    >>> t.names
+    ['a', 'b[0]', 'b[1]']
+    >>> t.rows()[1]["b[0]"]
+    0.3
+    """
+
+    def __init__(self, columns):
+        cols = {}
+        for name, v in dict(columns).items():
+            a = np.asarray(v)
+            if a.ndim == 1:
+                cols[name] = a
+            elif a.ndim == 2:
+                for j in range(a.shape[1]):
+                    cols[f"{name}[{j}]"] = a[:, j]
+            else:
+                raise ValueError(f"column {name!r} must be 1-D or 2-D, got shape {a.shape}")
+        lens = {len(a) for a in cols.values()}
+        if len(lens) > 1:
+            raise ValueError(f"columns have different lengths: { {k: len(a) for k, a in cols.items()} }")
+        self.columns = cols
+
+    @property
+    def names(self):
+        return list(self.columns)
+
+    def __len__(self):
+        return len(next(iter(self.columns.values()))) if self.columns else 0
+
+    def __getitem__(self, name):
+        if name in self.columns:
+            return self.columns[name]
+        stacked = [k for k in self.columns if k.startswith(f"{name}[")]
+        if stacked:
+            return np.stack([self.columns[k] for k in stacked], -1)
+        raise KeyError(f"no column {name!r}; columns are {self.names}")
+
+    def __contains__(self, name):
+        return name in self.columns
+
+    def __eq__(self, other):
+        if not isinstance(other, Table) or self.names != other.names:
+            return False
+        return all(np.array_equal(self.columns[k], other.columns[k], equal_nan=self.columns[k].dtype.kind == "f")
+                   for k in self.names)
+
+    def rows(self):
+        """List of ``{column: python value}`` dicts, one per row."""
+        names = self.names
+        cols = [self.columns[k].tolist() for k in names]
+        return [dict(zip(names, vals)) for vals in zip(*cols)]
+
+    def to_csv(self, path):
+        """Write a CSV file with a header row; returns ``path``."""
+        with open(path, "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f)
+            w.writerow(self.names)
+            cols = [self.columns[k] for k in self.names]
+            for i in range(len(self)):
+                w.writerow([repr(float(c[i])) if c.dtype.kind == "f" else c[i] for c in cols])
+        return path
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame`` (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover - optional
+            raise ImportError("to_pandas() needs pandas; use rows() or to_csv() otherwise") from None
+        return pd.DataFrame(self.columns)
+
+    def select(self, mask):
+        """Rows where ``mask`` is true (a new Table)."""
+        mask = np.asarray(mask)
+        return Table({k: v[mask] for k, v in self.columns.items()})
+
+    def summary(self, names=None, *, ok_only=True, quantiles=(0.05, 0.5, 0.95)):
+        """``{column: {"mean", "std", "min", "q05", "q50", "q95", "max", "n"}}`` over finished runs."""
+        t = self.select(self.columns["status"] == "ok") if ok_only and "status" in self.columns else self
+        out = {}
+        for k in names or [k for k, v in t.columns.items() if v.dtype.kind == "f"]:
+            v = t.columns[k].astype(float)
+            v = v[np.isfinite(v)]
+            if not v.size:
+                out[k] = {"n": 0}
+                continue
+            d = {"n": int(v.size), "mean": float(v.mean()), "std": float(v.std()), "min": float(v.min()),
+                 "max": float(v.max())}
+            for q in quantiles:
+                d[f"q{int(round(q * 100)):02d}"] = float(np.quantile(v, q))
+            out[k] = d
+        return out
+
+    @staticmethod
+    def concat(tables):
+        tables = list(tables)
+        names = tables[0].names
+        return Table({k: np.concatenate([t.columns[k] for t in tables]) for k in names})
+
+    def __repr__(self):
+        return f"Table({len(self)} rows, columns={self.names})"
+
+
+def scenario_columns(scenarios):
+    """Table columns describing a scenario set (parameters per scenario)."""
+    cols = {}
+    for key, v in _normalise(scenarios).items():
+        if isinstance(v, ParamBatch):
+            prefix = key.split(".")[0]
+            for f in ParamBatch._fields:
+                a = np.asarray(getattr(v, f))
+                if a.ndim == 2 and np.all(a == a[:, :1]):
+                    a = a[:, 0]
+                cols[f"{prefix}.{f}"] = a
+        else:
+            a = np.asarray(v)
+            if a.ndim == 2 and key not in ("x0",) and not key.startswith("x0.") and np.all(a == a[:, :1]):
+                a = a[:, 0]
+            if a.ndim <= 2:
+                cols[key] = a
+    return cols
+
+
+# ---------------------------------------------------------------- chunk runner
+
+def _chunk_columns(loop, T, scen, batch_kw, backend):
+    """Run one chunk (in-process or on a Dask worker); returns the metric/status columns."""
+    if isinstance(loop, (bytes, bytearray)):
+        import cloudpickle
+
+        loop = cloudpickle.loads(loop)
+    with _numba_plant.backend(backend):
+        res = run_batch(loop, T, scen, keep=False, progress=False, **batch_kw)
+    cols = {"status": res.status, "reason": res.reason, "t_fail": res.t_fail}
+    cols.update(res.metrics)
+    return cols
+
+
+def _fingerprint(T, scen, batch_kw, backend):
+    h = hashlib.sha256()
+    h.update(repr((np.asarray(T).tolist(), sorted(batch_kw.items()), backend)).encode())
+    for k in sorted(scen):
+        v = scen[k]
+        h.update(k.encode())
+        for a in (v if isinstance(v, ParamBatch) else (v,)):
+            a = np.ascontiguousarray(a)
+            h.update(str(a.dtype).encode() + str(a.shape).encode())
+            h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _save_chunk(path, cols, fp):
+    tmp = path + ".tmp.npz"
+    np.savez(tmp, __fingerprint__=np.array(fp), **{f"c_{k}": np.asarray(v) for k, v in cols.items()})
+    os.replace(tmp, path)
+
+
+def _load_chunk(path, fp):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["__fingerprint__"]) != fp:
+                return None
+            return {k[2:]: z[k] for k in z.files if k.startswith("c_")}
+    except (OSError, KeyError, ValueError, pickle.UnpicklingError):
+        return None
+
+
+def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, scheduler=None, out_dir=None,
+              progress=None, columns=None, **batch_kw):
+    """Run a scenario set in chunks and return one table row per scenario.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        Sampled loop (see :func:`~spherectl.sim.batch.run_batch`).
+    T : float
+        Horizon (s).
+    scenarios : dict, optional
+        Scenario set (``"block.field"`` -> values stacked over scenarios).
+    n : int, optional
+        Number of scenarios when ``scenarios`` is empty.
+    chunk_size : int
+        Scenarios per batch (memory ~ chunk_size x a few kB, plus the HF-fraction DFT buffers).
+    client : distributed.Client, optional
+        Run the chunks as Dask tasks on this client.
+    scheduler : str, optional
+        Address (``"tcp://host:8786"``) of a Dask scheduler to connect to (closed afterwards).
+    out_dir : str or path, optional
+        Write each finished chunk there and skip chunks already written by a previous run.
+    progress : bool or None
+        tqdm bar over chunks (None: only when stderr is a terminal).
+    columns : dict, optional
+        Extra scenario-description columns (default :func:`scenario_columns`).
+    **batch_kw
+        Passed to :func:`~spherectl.sim.batch.run_batch` (``t_start``, ``cutoff``, ``hf``,
+        ``qdot_max``, ``cos_margin``, ``precompute``).
+
+    Returns
+    -------
+    Table
+        Columns ``scenario``, the scenario parameters, ``status``, ``reason``,
+        ``t_fail`` and the metrics (``e_rms[0..2]``, ``tau_hf[0..2]``, ...).
+    """
+    scen = _normalise(scenarios)
+    N = scenario_count(scen, n)
+    chunk_size = int(chunk_size)
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
+    bounds = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
+    backend = _numba_plant.get_backend()
+    chunks = []
+    for a, b in bounds:
+        sub = take_scenarios(scen, np.arange(a, b)) if scen else {}
+        kw = dict(batch_kw)
+        if not scen:
+            kw["n"] = b - a
+        chunks.append((sub, kw, _fingerprint(T, sub, kw, backend) + f"-{a}-{b}"))
+    results = [None] * len(chunks)
+    paths = [None] * len(chunks)
+    if out_dir is not None:
+        os.makedirs(out_dir, exist_ok=True)
+        for c, (_, _, fp) in enumerate(chunks):
+            paths[c] = os.path.join(os.fspath(out_dir), f"chunk_{c:05d}.npz")
+            if os.path.exists(paths[c]):
+                results[c] = _load_chunk(paths[c], fp)
+    todo = [c for c in range(len(chunks)) if results[c] is None]
+    bar = _progress(progress, len(chunks), "study")
+    if bar is not None:
+        bar.update(len(chunks) - len(todo))
+
+    def done(c, cols):
+        results[c] = cols
+        if paths[c] is not None:
+            _save_chunk(paths[c], cols, chunks[c][2])
+        if bar is not None:
+            bar.update(1)
+
+    own_client = None
+    try:
+        if todo and (client is not None or scheduler is not None):
+            from distributed import Client, as_completed
+
+            if client is None:
+                client = own_client = Client(scheduler)
+            import cloudpickle
+
+            payload = client.scatter(cloudpickle.dumps(loop), broadcast=True)
+            futs = {client.submit(_chunk_columns, payload, T, chunks[c][0], chunks[c][1], backend, pure=False): c
+                    for c in todo}
+            for fut in as_completed(futs):
+                done(futs[fut], fut.result())
+        else:
+            for c in todo:
+                done(c, _chunk_columns(loop, T, chunks[c][0], chunks[c][1], backend))
+    finally:
+        if bar is not None:
+            bar.close()
+        if own_client is not None:
+            own_client.close()
+    merged = {k: np.concatenate([np.asarray(r[k]) for r in results]) for k in results[0]}
+    desc = scenario_columns(scen) if columns is None else dict(columns)
+    table = {"scenario": np.arange(N)}
+    table.update(desc)
+    table.update(merged)
+    table["status"] = table["status"].astype(str)
+    table["reason"] = table["reason"].astype(str)
+    return Table(table)
+
+
+# ---------------------------------------------------------------- study builders
+
+def _seed_streams(seed, n):
+    ss = np.random.SeedSequence(seed)
+    return ss.spawn(n)
+
+
+def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="motor", nominal=None,
+                noise="disturbance", extra=None, **study_kw):
+    """Monte Carlo over perturbed plants and noise seeds.
+
+    Scenario ``i`` uses ``nominal.perturbed(rel, seed=<stream i of seed>, fields=fields)``
+    as the plant parameters (block ``plant``) and, if the loop has a noise block
+    ``noise``, the noise seed ``seed * 1_000_003 + i``.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+    T : float
+    n : int
+        Number of runs.
+    seed : int
+        Master seed (the study is reproducible from it).
+    rel, fields
+        Relative uniform perturbation of the rotor parameters (see :meth:`MotorParams.perturbed`);
+        ``rel=0`` keeps the plant nominal.
+    plant : str
+        Name of the plant block.
+    nominal : MotorParams, optional
+        Default: the loop plant's own parameters.
+    noise : str or None
+        Name of the noise block whose ``seed`` is varied (None: keep it).
+    extra : dict, optional
+        More scenario values (stacked over the ``n`` runs).
+    **study_kw
+        Passed to :func:`run_study` (``chunk_size``, ``client``, ``out_dir``, ...).
+
+    Returns
+    -------
+    Table
+        Per run: parameters, noise seed, status and metrics; use ``table.summary()``
+        for the distributions of e.g. ``e_rms_total``, ``tau_tv[0]``, ``tau_energy[0]``.
+    """
+    names = [s.name for s in loop.syslist]
+    scen = {}
+    if rel:
+        if nominal is None:
+            nominal = loop.syslist[names.index(plant)].kernel.params
+        if not isinstance(nominal, MotorParams):
+            raise TypeError("nominal must be a MotorParams (the plant's parameters are batched already)")
+        streams = _seed_streams(seed, n)
+        scen[f"{plant}.params"] = MotorParams.stack(
+            [nominal.perturbed(rel, seed=np.random.default_rng(s), fields=fields) for s in streams])
+    if noise is not None and noise in names:
+        scen[f"{noise}.seed"] = np.uint64(seed) * np.uint64(1_000_003) + np.arange(n, dtype=np.uint64)
+    scen.update(extra or {})
+    return run_study(loop, T, scen, n=n, **study_kw)
+
+
+def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise="disturbance", **study_kw):
+    """Sweep over a grid of kernel fields (lambda, K, phi, noise power, ...).
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+    T : float
+    grid : dict
+        ``{"block.field": values}``, e.g. ``{"surface.lam+equivalent.kd": [10, 20, 40],
+        "switching.K": [0.002, 0.004], "disturbance.power": [1e-10, 1e-9]}``; each value
+        is a scalar or a per-axis triple.
+    mode : {"product", "zip"}
+        Full factorial grid or element-wise pairing.
+    repeat : int
+        Runs per grid point (with different noise seeds when ``seed`` is given).
+    seed : int, optional
+        Noise seeds ``seed * 1_000_003 + j`` for the ``repeat`` runs of each point.
+    **study_kw
+        Passed to :func:`run_study`.
+
+    Returns
+    -------
+    Table
+        One row per scenario: the grid values, status and metrics.
+    """
+    keys = list(grid)
+    vals = [list(grid[k]) for k in keys]
+    if mode == "product":
+        import itertools
+
+        combos = list(itertools.product(*vals))
+    elif mode == "zip":
+        if len({len(v) for v in vals}) > 1:
+            raise ValueError("mode='zip' needs equally long value lists")
+        combos = list(zip(*vals))
+    else:
+        raise ValueError(f"mode must be 'product' or 'zip', got {mode!r}")
+    repeat = int(repeat)
+    scen = {k: np.repeat(np.asarray([c[j] for c in combos], float), repeat, axis=0) for j, k in enumerate(keys)}
+    n = len(combos) * repeat
+    names = [s.name for s in loop.syslist]
+    if seed is not None and noise in names:
+        scen[f"{noise}.seed"] = np.tile(np.uint64(seed) * np.uint64(1_000_003) + np.arange(repeat, dtype=np.uint64),
+                                        len(combos))
+    return run_study(loop, T, scen, n=n, **study_kw)

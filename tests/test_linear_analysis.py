@@ -67,3 +67,14 @@ def test_pole_scan_ctc_is_orientation_independent_pid_is_not():
     pid = pole_scan(lambda q: sc.closed_loop(sc.spherical_motor(p), hold_reference(q), sc.controller("pid", p)), grid)
     assert np.ptp(pid["spectral"]) > 1e-3  # H(q) changes the PID loop's poles with orientation
     assert np.all(pid["spectral"] < 0)
+
+
+def test_computed_torque_margins_match_the_analytic_return_ratio():
+    # exact model: broken at the plant input, every axis sees L(s) = (kd s + kp) / s^2
+    kp, kd = 400.0, 40.0
+    T = loop_transfer(sc.spherical_motor(), hold_reference([0.2, -0.1, 0.0]), sc.controller("ctc", omega=20.0))
+    wc = np.sqrt((kd**2 + np.sqrt(kd**4 + 4 * kp**2)) / 2)  # |L(j wc)| = 1
+    for m in axis_margins(T):
+        assert m["gm"] == np.inf  # phase never crosses -180 deg above DC
+        assert m["wcp"] == pytest.approx(wc, rel=1e-6)
+        assert m["pm"] == pytest.approx(np.degrees(np.arctan2(kd * wc, kp)), abs=1e-6)

@@ -89,17 +89,37 @@ def axis_margins(T):
     Returns
     -------
     list of dict
-        Per axis: ``gm`` (absolute), ``pm`` (deg), ``wcg``, ``wcp`` (rad/s),
-        as returned by ``control.stability_margins``.
+        Per axis: ``gm`` (absolute; the one closest to 1 in log scale), ``pm``
+        (deg, the smallest), ``wcg``, ``wcp`` (rad/s) from
+        ``control.stability_margins(returnall=True)``, ignoring crossovers
+        below 1e-6 rad/s; ``inf`` where a margin does not exist (its
+        frequency is then NaN).
     """
     out = []
     for j in range(3):
         K = np.diag([0.0 if k == j else 1.0 for k in range(3)])
         closed = control.feedback(T, control.ss([], [], [], K, dt=T.dt), sign=+1)
         Lj = -closed[j, j]
-        gm, pm, sm, wpc, wgc, wms = control.stability_margins(Lj, returnall=False)
-        out.append({"axis": j, "gm": float(gm), "pm": float(pm), "wcg": float(wpc), "wcp": float(wgc)})
+        out.append({"axis": j, **_margins(Lj)})
     return out
+
+
+def _margins(L, w_min=1e-6):
+    """Smallest gain and phase margins of ``L``, ignoring crossovers at ``w < w_min`` rad/s.
+
+    A loop whose phase sits at -180 deg as ``w -> 0`` (e.g. computed torque:
+    a double integrator times a PD) has a spurious "phase crossover" at DC;
+    it is not a margin. Margins that do not exist are ``inf``.
+    """
+    gm, pm, _, wpc, wgc, _ = (np.atleast_1d(np.asarray(v, float)) for v in control.stability_margins(L, returnall=True))
+    keep_g = (wpc >= w_min) & np.isfinite(gm) & (gm > 0)
+    keep_p = (wgc >= w_min) & np.isfinite(pm)
+    ig = np.argmin(np.abs(np.log(gm[keep_g]))) if keep_g.any() else None
+    ip = np.argmin(pm[keep_p]) if keep_p.any() else None
+    return {"gm": float(gm[keep_g][ig]) if ig is not None else float("inf"),
+            "pm": float(pm[keep_p][ip]) if ip is not None else float("inf"),
+            "wcg": float(wpc[keep_g][ig]) if ig is not None else float("nan"),
+            "wcp": float(wgc[keep_p][ip]) if ip is not None else float("nan")}
 
 
 def hold_reference(q, *, dt=0, name="reference"):

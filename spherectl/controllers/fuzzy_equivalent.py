@@ -72,7 +72,12 @@ def fuzzy_equivalent(fis=None, *, e_max=0.2, edot_max=2.0, tau_max=0.02, name="e
         Error (rad) and error rate (rad/s) that map to the edges of the FIS
         input universes (larger values are clipped).
     tau_max : float or array_like of 3
-        Torque (N m) that the FIS output edge maps to.
+        Torque (N m) that the edge of ``fis.output_range`` maps to. Note that
+        a FIS read back from a MATLAB ``.fis`` file written by
+        :func:`spherectl.fuzzy.write_fis` may declare a wider output range
+        (the format cannot say "integrate over the full support"), which
+        changes this scaling: pass ``tau_max`` scaled accordingly, or use the
+        in-memory FIS.
 
     Examples
     --------

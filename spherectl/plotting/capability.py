@@ -45,7 +45,7 @@ def plot_capability(cap, *, quantity="radius", threshold=None, ax=None, cmap="vi
     >>> len(fig.axes) >= 1
     True
     """
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from ..motor.capability import CapabilityMap
 
@@ -59,7 +59,7 @@ def plot_capability(cap, *, quantity="radius", threshold=None, ax=None, cmap="vi
     else:
         threshold = check_positive(threshold, "threshold")
     if ax is None:
-        fig = plt.figure(figsize=(5.5, 4.5))
+        fig = Figure(figsize=(5.5, 4.5))  # not registered with pyplot, like every spherectl figure
         ax = fig.add_subplot(projection="polar")
     else:
         if getattr(ax, "name", None) != "polar":

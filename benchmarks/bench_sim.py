@@ -12,32 +12,21 @@ import numpy as np
 import pytest
 
 import spherectl as sc
+from spherectl.fuzzy import paper_fis
 from spherectl.motor import _numba_plant as nbp
 from spherectl.sim import FusedLoop, initial_state, monte_carlo, run_batch, time_grid
 
 DT = 1e-3
 
 
-def _fis():
-    try:
-        from spherectl.fuzzy import paper_fis
-
-        return paper_fis()
-    except Exception:  # fuzzy package not ready: use smc-bl
-        return None
-
-
-FIS = _fis()
+FIS = paper_fis()
 
 
 def paper_loop(compiled_fis=False, seed=1):
     plant = sc.spherical_motor(dt=DT, disturbance=True)
     ref = sc.references.circle(np.radians(20), 4.0, dt=DT)
     dist = sc.signals.band_limited_white_noise(1e-9, 0.01, seed=seed, dt=DT)
-    if FIS is None:
-        ctrl = sc.controller("smc-bl", dt=DT)
-    else:
-        ctrl = sc.controller("proposed", dt=DT, fis=FIS.compile() if compiled_fis else FIS)
+    ctrl = sc.controller("proposed", dt=DT, fis=FIS.compile() if compiled_fis else FIS)
     return sc.closed_loop(plant, ref, ctrl, disturbance=dist)
 
 

@@ -81,10 +81,14 @@ class NoiseKernel(SignalKernel):
         return np.floor(np.asarray(t, dtype=float) / self.sample_time + SAMPLE_EPS).astype(np.int64)
 
     def _compute(self, t, p):
-        k = self.sample_index(t).astype(np.uint64)
+        k = self.sample_index(t)
         seed = np.asarray(p["seed"]).astype(np.uint64)
-        z = _normal_u64(seed, k, 3)
-        return z * np.sqrt(np.asarray(p["power"], dtype=float) / self.sample_time) + 0.0
+        scale = np.sqrt(np.asarray(p["power"], dtype=float) / self.sample_time)
+        if k.ndim == 1 and k.size > 1:
+            # held noise: draw each sample once, then repeat it over the time points it covers
+            ku, inv = np.unique(k, return_inverse=True)
+            return np.take(_normal_u64(seed, ku.astype(np.uint64), 3) * scale + 0.0, inv.reshape(-1), axis=-2)
+        return _normal_u64(seed, k.astype(np.uint64), 3) * scale + 0.0
 
     def check_dt(self, dt):
         """Require ``sample_time`` to be an integer multiple of a loop sample time ``dt > 0``."""

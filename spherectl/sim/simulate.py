@@ -108,7 +108,7 @@ def simulate(loop, T, x0=None, *, method="auto", output_dt=None, rtol=1e-7, atol
     method : {"auto", "python-control", "fused"}
         ``"python-control"``: ``control.input_output_response``.
         ``"fused"``: spherectl's fused evaluation of the same block kernels
-        (:func:`spherectl.sim.fused.simulate_fused`), much faster; loops with
+        (:class:`spherectl.sim.FusedLoop`), much faster; loops with
         blocks it cannot fuse fall back to python-control with a warning.
         ``"auto"`` (default) is ``"fused"`` where possible, silently.
     output_dt : float, optional

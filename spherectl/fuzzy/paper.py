@@ -80,7 +80,7 @@ def load_table2():
     Examples
     --------
     >>> e, d, v = load_table2()
-    >>> v.shape, e[1], d[0]
+    >>> v.shape, float(e[1]), float(d[0])
     ((13, 13), -0.83, -6.0)
     """
     rows = [r for r in _read("table2_lookup.csv") if r]

@@ -316,7 +316,7 @@ def step(amplitude, *, t0=0.0, rise_time=0.5, initial=0.0, name="reference", dt=
     --------
     >>> ref = step([0.2, -0.1, 0.0], t0=1.0, rise_time=0.5)
     >>> y = ref.kernel.evaluate([0.0, 1.25, 2.0])
-    >>> y[:, 0].round(6).tolist(), y[1, 3].round(6)
+    >>> y[:, 0].round(6).tolist(), float(y[1, 3].round(6))
     ([0.0, 0.1, 0.2], 0.75)
     """
     kernel = StepKernel(

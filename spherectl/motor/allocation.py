@@ -178,6 +178,26 @@ def _bounded_one(K, T, c, rcond, feas_tol):
     return u_ls
 
 
+def check_method(method, i_max, *, limited_default):
+    """Validate an allocation ``method`` against the current limit ``i_max``.
+
+    ``method=None`` picks ``"min_norm"`` without a limit and ``limited_default``
+    with one. Returns ``(method, i_max)``.
+    """
+    if method is None:
+        method = "min_norm" if i_max is None else limited_default
+    if method not in ALLOCATION_METHODS:
+        raise ValueError(f"method must be one of {ALLOCATION_METHODS}, got {method!r}")
+    if method == "min_norm":
+        if i_max is not None:
+            raise ValueError("i_max must be None for method='min_norm' (use 'scale' or 'bounded' to limit currents)")
+    else:
+        if i_max is None:
+            raise ValueError(f"method={method!r} needs a current limit i_max (A)")
+        i_max = check_positive(i_max, "i_max")
+    return method, i_max
+
+
 def allocate_for_matrix(K, T, *, i_max=None, method=None, rcond=RCOND, feas_tol=1e-9):
     """Allocate currents for a given torque matrix: ``K u ~= T``.
 
@@ -218,19 +238,9 @@ def allocate_for_matrix(K, T, *, i_max=None, method=None, rcond=RCOND, feas_tol=
     if K.ndim < 2 or K.shape[-2] != 3 or K.shape[-1] < 1:
         raise ValueError(f"K must have shape (..., 3, n) with n >= 1, got shape {K.shape}")
     T = as_float_array(T, "T", shape_tail=(3,))
-    if method is None:
-        method = "min_norm" if i_max is None else "bounded"
-    if method not in ALLOCATION_METHODS:
-        raise ValueError(f"method must be one of {ALLOCATION_METHODS}, got {method!r}")
+    method, i_max = check_method(method, i_max, limited_default="bounded")
     rcond = check_positive(rcond, "rcond")
     feas_tol = check_positive(feas_tol, "feas_tol")
-    if method == "min_norm":
-        if i_max is not None:
-            raise ValueError("i_max must be None for method='min_norm' (use 'scale' or 'bounded' to limit currents)")
-    else:
-        if i_max is None:
-            raise ValueError(f"method={method!r} needs a current limit i_max (A)")
-        i_max = check_positive(i_max, "i_max")
 
     batch = np.broadcast_shapes(K.shape[:-2], T.shape[:-1])
     K = np.broadcast_to(K, batch + K.shape[-2:])

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._validation import check_positive
 from ..blocks import Kernel, make_block, signal_names
-from .allocation import ALLOCATION_METHODS, RCOND, allocate_for_matrix
+from .allocation import RCOND, allocate_for_matrix, check_method
 from .kinematics import E_stator, rotation_matrix, stator_from_generalized_torque
 from .torque_model import _k_from_rotation, _layout
 
@@ -144,17 +144,7 @@ def current_allocator(layout=None, i_max=None, *, method=None, dt=0, name="alloc
     """
     lay = _layout(layout)
     dt = _check_dt(dt)
-    if method is None:
-        method = "min_norm" if i_max is None else "scale"
-    if method not in ALLOCATION_METHODS:
-        raise ValueError(f"method must be one of {ALLOCATION_METHODS}, got {method!r}")
-    if method == "min_norm":
-        if i_max is not None:
-            raise ValueError("i_max must be None for method='min_norm'; use method='scale' or 'bounded'")
-    else:
-        if i_max is None:
-            raise ValueError(f"method={method!r} needs a current limit i_max (A)")
-        i_max = check_positive(i_max, "i_max")
+    method, i_max = check_method(method, i_max, limited_default="scale")
     rcond = check_positive(rcond, "rcond")
     kern = AllocatorKernel(lay, method=method, i_max=i_max, rcond=rcond)
     return make_block(kern, inputs=signal_names("tau_cmd") + signal_names("q"),

@@ -36,7 +36,7 @@ from ._inputs import prepare, scalar_args
 from ._validate import check_name, real, universe as _universe
 from .defuzz import AggregatedSet
 from .rules import Rule, parse_rule
-from .variables import LinguisticVariable
+from .variables import LinguisticVariable, term_index
 
 __all__ = ["MamdaniFIS", "SugenoFIS", "SugenoOutput", "Constant", "Linear"]
 
@@ -559,12 +559,7 @@ class SugenoOutput:
     mfs = property(lambda self: self._terms)
 
     def index(self, label):
-        try:
-            return self._labels.index(label)
-        except ValueError:
-            raise ValueError(
-                f"unknown term {label!r} for variable {self.name!r} (known: {', '.join(self._labels)})"
-            ) from None
+        return term_index(self._labels, label, self.name)
 
     def __eq__(self, other):
         return (isinstance(other, SugenoOutput) and (self.name, self.universe, self._labels, self._terms)

@@ -21,6 +21,14 @@ from .membership import LeftShoulder, MembershipFunction, RightShoulder, Triangl
 __all__ = ["LinguisticVariable", "evenly_spaced_triangles"]
 
 
+def term_index(labels, label, variable):
+    """Position of ``label`` in ``labels``; ValueError naming the variable and the known terms."""
+    try:
+        return labels.index(label)
+    except ValueError:
+        raise ValueError(f"unknown term {label!r} for variable {variable!r} (known: {', '.join(labels)})") from None
+
+
 def evenly_spaced_triangles(universe, labels, ends: str = "triangle") -> dict[str, MembershipFunction]:
     """``N`` evenly spaced triangles over ``universe`` with peaks at its ends.
 
@@ -154,12 +162,7 @@ class LinguisticVariable:
         return all(mf.piecewise_linear for mf in self._mfs)
 
     def index(self, label: str) -> int:
-        try:
-            return self._labels.index(label)
-        except ValueError:
-            raise ValueError(
-                f"unknown term {label!r} for variable {self.name!r} (known: {', '.join(self._labels)})"
-            ) from None
+        return term_index(self._labels, label, self.name)
 
     def __getitem__(self, label: str) -> MembershipFunction:
         return self._mfs[self.index(label)]

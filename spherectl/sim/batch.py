@@ -422,16 +422,16 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
                     xn[r] = xr[r]
                 bad = np.zeros(N, bool)
                 us = None
+            yo = fl.loop_outputs(Y) if (keep or (metrics and e_cols is None)) else None
             if metrics:
-              with np.errstate(all="ignore"):  # failed rows may hold garbage; their metrics become NaN
-                if e_cols is not None:
-                    acc.update(k, Y[:, e_cols], Y[:, tau_cols])
-                else:
-                    yo = fl.outputs(Y, fl._u_full(Y))
-                    acc.update(k, yo[:, fl.output_index("e")], yo[:, fl.output_index("tau")])
+                with np.errstate(all="ignore"):  # failed rows may hold garbage; their metrics become NaN
+                    if e_cols is not None:
+                        acc.update(k, Y[:, e_cols], Y[:, tau_cols])
+                    else:
+                        acc.update(k, yo[:, fl.output_index("e")], yo[:, fl.output_index("tau")])
             if keep:
                 states[:, k] = x
-                outputs[:, k] = Y[:, sel] if sel is not None else fl.outputs(Y, fl._u_full(Y))
+                outputs[:, k] = yo
             if xn is not None:
                 if bad is not None and bad.any():
                     fail(np.flatnonzero(bad), "singular", float(t[k + 1]))

@@ -284,7 +284,6 @@ class FusedLoop:
         Yout = np.empty(batch + (nt, self.loop.noutputs))
         Y = np.zeros(batch + (self.ny,))
         blen = self.source_block_length(int(np.prod(batch)) if batch else 1)
-        sel = self._select
         for k0 in range(0, nt, blen):
             tb = t[k0:k0 + blen]
             src = self.source_block(tb)
@@ -294,10 +293,14 @@ class FusedLoop:
                 us = self.evaluate(tk, x, Y, src, j)
                 if record_states:
                     X[..., k, :] = x
-                Yout[..., k, :] = Y[..., sel] if sel is not None else self.outputs(Y, self._u_full(Y))
+                Yout[..., k, :] = self.loop_outputs(Y)
                 if k + 1 < nt:
                     x = self.advance(tk, x, us)
         return X, Yout
+
+    def loop_outputs(self, Y):
+        """Loop outputs from the block outputs ``Y`` (a column selection when the output map is one)."""
+        return Y[..., self._select] if self._select is not None else self.outputs(Y, self._u_full(Y))
 
     def _u_full(self, Y):
         U = np.zeros(Y.shape[:-1] + (self.nu,))

@@ -75,3 +75,30 @@ def test_markdown(table):
     md = comparison_markdown(table).splitlines()
     assert md[0].startswith("| preset | variant |") and len(md) == 2 + 2 + 1 + 1
     assert md[-1].startswith("- sta: held-out objective")
+
+
+def test_merged_sets_equal_one_batch_per_set():
+    """evaluate_sets stacks the circle sets (different radius and period) into one batch: same numbers, bit
+    for bit, as one evaluate() per set; the step set (another reference kind) runs in its own batch."""
+    from spherectl.tuning import evaluate, evaluate_sets
+
+    sets = {"train": TRAIN, **HELD}
+    cands = [{}, {"k1": 0.02}]
+    merged = evaluate_sets("sta", cands, sets)
+    assert list(merged) == ["train", "circle", "step"]
+    for name, s in sets.items():
+        alone = evaluate("sta", cands, s)
+        assert set(alone) == set(merged[name])
+        for k, v in alone.items():
+            assert np.array_equal(v, merged[name][k]), (name, k)
+    # the 30 deg circle really differs from the 20 deg one (its own reference went into the batch)
+    assert not np.allclose(merged["circle"]["e_rms_total"], merged["train"]["e_rms_total"])
+
+
+def test_evaluate_sets_refuses_bad_input():
+    from spherectl.tuning import evaluate_sets
+
+    with pytest.raises(TypeError, match=r"sets\['x'\] must be a ScenarioSet"):
+        evaluate_sets("sta", [{}], {"x": 3})
+    with pytest.raises(ValueError, match="candidates must hold"):
+        evaluate_sets("sta", [], {"train": TRAIN})

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..sim.studies import Table
 from .objective import TrackingObjective
-from .scenarios import evaluate, heldout_sets, training_set
+from .scenarios import evaluate_sets, heldout_sets, training_set
 
 __all__ = ["compare", "pareto_figure", "heldout_verdicts", "comparison_markdown"]
 
@@ -84,8 +84,11 @@ def compare(gains=None, presets=None, *, train=None, heldout=None, objective=Non
     for p in presets:
         variants = [("default", dict(HAND_GAINS[p])), ("tuned", {**HAND_GAINS[p], **gains[p]})]
         cands = [g for _, g in variants]
-        per = {"train": evaluate(p, cands, train, client=client, hf=True)}
-        held = {name: evaluate(p, cands, s, client=client, hf=True) for name, s in heldout.items()}
+        if "train" in heldout:
+            raise ValueError("heldout must not have a set named 'train'")
+        got = evaluate_sets(p, cands, {"train": train, **heldout}, client=client, hf=True)
+        per = {"train": got.pop("train")}
+        held = got
         per["heldout"] = _pool(list(held.values()))
         for i, (v, g) in enumerate(variants):
             cols["preset"].append(p)

@@ -40,7 +40,7 @@ from ..sim.batch import take_scenarios
 from ..sim.stack import stack_loops
 from ..sim.studies import run_study
 
-__all__ = ["ScenarioSet", "training_set", "heldout_sets", "evaluate", "build_loop", "reference_block",
+__all__ = ["ScenarioSet", "training_set", "heldout_sets", "evaluate", "evaluate_sets", "build_loop", "reference_block",
            "NOISE_FRACTION", "NOISE_SAMPLE_TIME"]
 
 NOISE_FRACTION = 0.4
@@ -173,6 +173,12 @@ def _x0_motor(sset, n):
     return np.tile(x, (n, 1))
 
 
+def _merge_key(sset):
+    """What scenario sets must share to run as one batch (the reference's kind may not differ, its numbers may)."""
+    power = None if sset.noise_power is None else tuple(np.atleast_1d(np.asarray(sset.noise_power, float)))
+    return (sset.reference[0], power, sset.T, sset.t_start, sset.dt, tuple(sset.initial_offset_deg))
+
+
 def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False):
     """Run every candidate gain set on every scenario of ``sset`` as one batch.
 
@@ -196,19 +202,81 @@ def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False
         ``{metric: array (n_candidates, n_scenarios[, 3])}`` plus ``"ok"``
         (bool) and ``"reason"`` (str), from :func:`spherectl.run_study`.
     """
+    return evaluate_sets(preset, candidates, {"set": sset}, client=client, chunk_size=chunk_size, hf=hf)["set"]
+
+
+def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=False):
+    """:func:`evaluate` on several scenario sets, merging the sets that can share one batch.
+
+    Sets with the same kind of reference, the same noise power, horizon,
+    metric window, sample time and initial offset run as one batch: every
+    candidate's loop is built once per set (so each set keeps its own
+    reference numbers, e.g. another circle) and all of them are stacked
+    (:func:`~spherectl.sim.stack.stack_loops`). Rows are independent in the
+    batch engine, so the numbers equal those of one :func:`evaluate` call
+    per set.
+
+    Parameters
+    ----------
+    preset : str
+    candidates : sequence of dict
+    sets : dict
+        ``{name: ScenarioSet}``.
+    client, chunk_size, hf
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    dict
+        ``{name: metrics}``, each as :func:`evaluate` returns it.
+
+    Examples
+    --------
+    >>> from spherectl.tuning import training_set
+    >>> a = training_set(2, T=0.2, t_start=0.1, noise=False)
+    >>> b = dataclasses.replace(a, name="other", seeds=(7, 8))
+    >>> out = evaluate_sets("smc-bl", [{}], {"a": a, "b": b})
+    >>> sorted(out), out["a"]["e_rms"].shape, bool(out["b"]["ok"].all())
+    (['a', 'b'], (1, 2, 3), True)
+    """
     candidates = list(candidates)
-    P, S = len(candidates), len(sset)
-    loop, cscen = stack_loops([build_loop(preset, g, sset) for g in candidates])
-    rows_c = np.repeat(np.arange(P), S)
+    if not candidates:
+        raise ValueError("candidates must hold at least one gain dict")
+    sets = dict(sets)
+    groups = {}
+    for name, sset in sets.items():
+        if not isinstance(sset, ScenarioSet):
+            raise TypeError(f"sets[{name!r}] must be a ScenarioSet, got {type(sset).__name__}")
+        groups.setdefault(_merge_key(sset), []).append(name)
+    out = {}
+    for names in groups.values():
+        out.update(_evaluate_group(preset, candidates, [(n, sets[n]) for n in names], client, chunk_size, hf))
+    return {name: out[name] for name in sets}
+
+
+def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
+    """One batch: rows ordered by candidate, then set, then scenario."""
+    P, G = len(candidates), len(named_sets)
+    first = named_sets[0][1]
+    loop, cscen = stack_loops([build_loop(preset, g, sset) for g in candidates for _, sset in named_sets])
+    rows_loop, params, seeds, x0s = [], [], [], []
+    for c in range(P):
+        for k, (_, sset) in enumerate(named_sets):
+            rows_loop += [c * G + k] * len(sset)
+            if c == 0:
+                params += list(sset.params)
+                seeds += list(sset.seeds)
+                x0 = _x0_motor(sset, len(sset))
+                x0s.append(x0)
+    S = len(params)
+    scen = take_scenarios(cscen, np.asarray(rows_loop)) if cscen else {}
     rows_s = np.tile(np.arange(S), P)
-    scen = take_scenarios(cscen, rows_c) if cscen else {}
-    pb = MotorParams.stack(list(sset.params))
+    pb = MotorParams.stack(params)
     scen["motor.params"] = ParamBatch(*(np.asarray(f)[rows_s] for f in pb))
-    if sset.noise_power is not None:
-        scen["disturbance.seed"] = np.asarray(sset.seeds, np.uint64)[rows_s]
-    x0 = _x0_motor(sset, P * S)
-    if x0 is not None:
-        scen["x0.motor"] = x0
+    if first.noise_power is not None:
+        scen["disturbance.seed"] = np.asarray(seeds, np.uint64)[rows_s]
+    if x0s[0] is not None:
+        scen["x0.motor"] = np.concatenate(x0s)[rows_s]
     n = P * S
     if chunk_size is None:
         if client is None:
@@ -216,16 +284,21 @@ def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False
         else:
             workers = max(1, sum(client.nthreads().values()))
             chunk_size = max(1, -(-n // workers))
-    table = run_study(loop, sset.T, scen, chunk_size=chunk_size, client=client, progress=False,
-                      columns={}, t_start=sset.t_start, hf=hf)
-    out = {}
+    table = run_study(loop, first.T, scen, chunk_size=chunk_size, client=client, progress=False,
+                      columns={}, t_start=first.t_start, hf=hf)
+    full = {}
     for name in table.names:
         if name in ("scenario", "status", "reason", "t_fail"):
             continue
         base = name.split("[")[0]
-        if base in out:
+        if base in full:
             continue
-        out[base] = np.asarray(table[base], float).reshape((P, S) + np.shape(table[base])[1:])
-    out["ok"] = (np.asarray(table["status"]) == "ok").reshape(P, S)
-    out["reason"] = np.asarray(table["reason"]).reshape(P, S)
+        full[base] = np.asarray(table[base], float).reshape((P, S) + np.shape(table[base])[1:])
+    full["ok"] = (np.asarray(table["status"]) == "ok").reshape(P, S)
+    full["reason"] = np.asarray(table["reason"]).reshape(P, S)
+    out, start = {}, 0
+    for name, sset in named_sets:
+        stop = start + len(sset)
+        out[name] = {k: v[:, start:stop] for k, v in full.items()}
+        start = stop
     return out

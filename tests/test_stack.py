@@ -78,3 +78,23 @@ def test_kernels_that_do_not_batch_a_field_are_refused(n):
     loops = [loop("proposed", tau_f=t) for t in (0.05, 0.1, 0.2)[:n]]
     with pytest.raises(ValueError, match="tau_f"):
         stack_loops(loops)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_lambda_sweep_of_the_exact_fis_stacks_on_every_backend(backend):
+    """The exact-centroid FIS gives +-1e-19 instead of 0 in another summation order (batch vs one row): the
+    batch probe must not mistake that for a field that does not broadcast (it did on NumPy, so the lambda
+    sweeps silently ran one by one), while a real broadcasting error is still refused (test above)."""
+    if backend == "numba":
+        pytest.importorskip("numba")
+    loops = [loop("proposed", lam=lam) for lam in (2.0, 20.0, 160.0, 2560.0)]
+    from spherectl._backend import backend as use
+
+    with use(backend):
+        base, scen = stack_loops(loops)
+        assert "equivalent.k_d" in scen and "surface.lam" in scen
+        res = sc.run_batch(base, 0.2, scen, hf=False)
+        for i, lp in enumerate(loops):
+            alone = sc.run_batch(lp, 0.2, n=1, hf=False)
+            np.testing.assert_allclose(res.metrics["e_rms_total"][i], alone.metrics["e_rms_total"][0],
+                                       rtol=1e-9, atol=0)

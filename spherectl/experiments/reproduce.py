@@ -13,7 +13,7 @@ from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, cl
                     convergence_evidence, lambda_limits, lambda_scenarios, lyapunov_scenario, run_table, table_csv)
 from .lyapunov import paper_lyapunov
 from .provenance import provenance_markdown
-from .scenario import run
+from .scenario import ScenarioResult, run
 
 __all__ = ["reproduce", "lyapunov_evidence"]
 
@@ -84,17 +84,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True):
     def note(msg):
         log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
 
-    # --- Figures 1-3 ------------------------------------------------------------------
-    fig_results = {}
-    for key, sc in FIGURES.items():
-        r = run(sc.replace(T=T, t_start=t0))
-        fig_results[key] = r
-        files += save_figure(plot_tracking(r.response, title=f"Fig. {key[3]}: {scenario_title(sc)}"), str(out / key))
-        note(f"{key}: RMS error {r.metrics['rms_e_deg']:.4g} deg")
-    files += save_figure(plot_shaft_path(fig_results["fig1_proposed_nominal"].response,
-                                         title="shaft tip on the sphere, " + scenario_title(FIGURES["fig1_proposed_nominal"])),
-                         str(out / "shaft_path"))
-
     # --- Comparison table -------------------------------------------------------------
     table = run_table(comparison_scenarios(T=T, t_start=t0),
                       progress=lambda s, r: note(f"{s.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg"))
@@ -108,6 +97,19 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True):
     files += save_figure(plot_comparison(rows, "rms_e_deg"), str(out / "compare_rms"))
     files += save_figure(plot_comparison(rows, "chatter_tv"),
                          str(out / "compare_chatter"))
+
+    # --- Figures 1-3: the table's own runs (same scenario but for its name), else run --------
+    fig_results = {}
+    for key, sc in FIGURES.items():
+        want = sc.replace(T=T, t_start=t0)
+        r = next((x for x in table if x.response is not None and x.scenario.replace(name=want.name) == want), None)
+        r = run(want) if r is None else ScenarioResult(want, r.response, r.metrics)
+        fig_results[key] = r
+        files += save_figure(plot_tracking(r.response, title=f"Fig. {key[3]}: {scenario_title(sc)}"), str(out / key))
+        note(f"{key}: RMS error {r.metrics['rms_e_deg']:.4g} deg")
+    files += save_figure(plot_shaft_path(fig_results["fig1_proposed_nominal"].response,
+                                         title="shaft tip on the sphere, " + scenario_title(FIGURES["fig1_proposed_nominal"])),
+                         str(out / "shaft_path"))
 
     # --- lambda sweeps (claim 3) ------------------------------------------------------
     lam_results = {}

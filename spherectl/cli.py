@@ -24,6 +24,7 @@ EPILOG = """examples:
 REPRODUCE_EPILOG = """examples:
   spherectl reproduce --out results
   spherectl reproduce --out /tmp/smoke --quick
+  spherectl reproduce --out results --jobs 1 --no-tuned
 """
 
 SIMULATE_EPILOG = """examples:
@@ -115,6 +116,14 @@ def build_parser():
     r.add_argument("--out", default="results", help="output folder (created; an existing folder is reused)")
     r.add_argument("--quick", action="store_true", help="short horizons (smoke test; numbers are not the published ones)")
     r.add_argument("--no-actuator", action="store_true", help="skip the coil-current experiment")
+    t = r.add_mutually_exclusive_group()
+    t.add_argument("--tuned", dest="tuned", action="store_const", const=True, default="auto",
+                   help="run the tuned comparison of every preset, even on the NumPy engine (minutes); "
+                        "auto: only with numba")
+    t.add_argument("--no-tuned", dest="tuned", action="store_const", const=False, help="skip the tuned comparison")
+    r.add_argument("--jobs", type=_jobs, default="auto",
+                   help="worker processes ('auto': one per CPU; 1: everything in this process); "
+                        "the numbers do not depend on it")
     r.set_defaults(parser=r)
 
     s = sub.add_parser("simulate", help="simulate one closed loop on the circle reference",
@@ -323,6 +332,19 @@ def _fis(args, parser):
     return 0
 
 
+def _jobs(text):
+    """``--jobs``: a positive int or ``auto``."""
+    if text == "auto":
+        return text
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer or 'auto', got {text!r}")
+    return n
+
+
 def _reproduce(args, parser):
     from .experiments.reproduce import reproduce
 
@@ -330,7 +352,7 @@ def _reproduce(args, parser):
         out = check_output_dir(args.out, "--out")
     except ValueError as exc:
         parser.error(str(exc))
-    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator)
+    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator, tuned=args.tuned, jobs=args.jobs)
     print()
     for c in res["claims"]:
         print(f"claim {c['claim']}: {c['verdict']}")

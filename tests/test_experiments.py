@@ -101,6 +101,29 @@ def test_reproduce_quick_writes_everything_and_its_csv_reruns_identically(tmp_pa
         assert f"| {c} |" in report[report.index("## Linearised margins"):]
     rerun = table_csv(run_table([s.replace(T=1.0, t_start=0.5) for s in comparison_scenarios()]))
     assert rerun == (tmp_path / "results.csv").read_text()
+    # two worker processes: the same files and the same numbers (every task is deterministic)
+    par = tmp_path / "jobs2"
+    res2 = reproduce(par, quick=True, log=lambda *a: None, actuator=False, jobs=2)
+    assert (par / "results.csv").read_text() == (tmp_path / "results.csv").read_text()
+    assert sorted(p.name for p in par.iterdir()) == sorted(p.name for p in tmp_path.iterdir() if p.is_file())
+    assert [c["verdict"] for c in res2["claims"]] == [c["verdict"] for c in res["claims"]]
+    for c, m in res["margins"].items():
+        assert (m["min_pm"], m["max_radius"]) == (res2["margins"][c]["min_pm"], res2["margins"][c]["max_radius"])
+    assert res2["tuned"] is None
+
+
+def test_reproduce_and_run_tasks_refuse_bad_arguments(tmp_path):
+    from spherectl.experiments.reproduce_tasks import Task, run_tasks
+
+    with pytest.raises(ValueError, match="tuned must be"):
+        reproduce(tmp_path, tuned="yes")
+    with pytest.raises(ValueError, match="jobs must be a positive int or 'auto'"):
+        reproduce(tmp_path, jobs=0)
+    with pytest.raises(ValueError, match="jobs must be a positive int"):
+        run_tasks([Task("a", abs, (1,))], jobs=1.5)
+    with pytest.raises(ValueError, match="task keys must be unique"):
+        run_tasks([Task("a", abs, (1,)), Task("a", abs, (2,))])
+    assert run_tasks([Task("a", abs, (-1,)), Task("b", abs, (-2,))], jobs=2) == {"a": 1, "b": 2}
 
 
 def test_on_surface_lambda_sweep_follows_the_ideal_sliding_time():

@@ -10,10 +10,8 @@ from ..analysis.metrics import signal
 from ..controllers.presets import DEFAULT_GAINS
 from ..motor import MotorParams, inertia_matrix
 from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, claim_verdicts, comparison_scenarios,
-                    convergence_evidence, lambda_limits, lambda_scenarios, lyapunov_scenario, run_table, table_csv)
-from .lyapunov import paper_lyapunov
+                    lambda_limits, table_csv)
 from .provenance import provenance_markdown
-from .scenario import ScenarioResult, run
 
 __all__ = ["reproduce", "lyapunov_evidence"]
 
@@ -51,7 +49,7 @@ def _md_table(rows, cols, fmt=None):
     return head + body
 
 
-def reproduce(out_dir="results", *, quick=False, log=print, actuator=True):
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1):
     """Run every experiment and write the results.
 
     Parameters
@@ -65,120 +63,141 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True):
         Progress messages (``print`` by default; pass ``lambda *a: None`` to silence).
     actuator : bool
         Include the coil-current (torque model) experiment.
+    tuned : {"auto", True, False}
+        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
+        ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
+        NumPy engine it takes minutes, so it is then skipped with a message (pass ``True`` to run it).
+    jobs : int or "auto"
+        Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
+        here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
 
     Returns
     -------
     dict
-        ``{"table": [...], "claims": [...], "files": [...]}``.
+        ``{"table": [...], "claims": [...], "files": [...], "margins": {...}, "lyapunov": {...},
+        "tuned": Table or None}``.
     """
-    from ..fuzzy import paper_fis, plot_surface, table2_discrepancy
-    from ..plotting import (plot_actuator_limits, plot_capability, plot_comparison, plot_lambda_sweep,
-                            plot_shaft_path, plot_tracking, save_figure, scenario_title)
+    from ..analysis.linear import DEFAULT_ORIENTATIONS
+    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
+    from . import reproduce_tasks as rt
 
+    if tuned not in ("auto", True, False):
+        raise ValueError(f"tuned must be 'auto', True or False, got {tuned!r}")
+    if jobs == "auto":
+        jobs = rt.default_jobs()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a positive int or 'auto', got {jobs!r}")
+    if tuned == "auto":
+        from .._backend import use_numba
+
+        tuned = use_numba()
+        if not tuned and not quick:
+            log("tuned comparison skipped: it needs the compiled loop step (pip install spherectl[fast]) to take "
+                "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (several minutes)")
+    run_tuned = bool(tuned) and not quick
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)
-    files = []
     start = time.perf_counter()
 
     def note(msg):
         log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
 
-    # --- Comparison table -------------------------------------------------------------
-    table = run_table(comparison_scenarios(T=T, t_start=t0),
-                      progress=lambda s, r: note(f"{s.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg"))
-    csv_text = table_csv(table)
-    (out / "results.csv").write_text(csv_text)
+    # --- the tasks: independent pieces, each writing its own figures ------------------------------
+    tasks = []
+    table_sc = comparison_scenarios(T=T, t_start=t0)
+    figs = {key: sc.replace(T=T, t_start=t0) for key, sc in FIGURES.items()}
+    for ctrl in dict.fromkeys(s.controller for s in table_sc):
+        group = [s for s in table_sc if s.controller == ctrl]
+        draw = {}
+        for key, want in figs.items():  # Figs 1-3 are runs of the table (same scenario but for its name)
+            i = next((i for i, s in enumerate(group) if s.replace(name=want.name) == want), None)
+            if i is not None:
+                draw[key] = (i, f"Fig. {key[3]}: {scenario_title(FIGURES[key])}")
+                if key == "fig1_proposed_nominal":
+                    draw["shaft_path"] = (i, "shaft tip on the sphere, " + scenario_title(FIGURES[key]))
+        tasks.append(rt.Task(f"table/{ctrl}", rt.table_task, (group, draw, str(out)), 2.0))
+    drawn = {k for t in tasks for k in t.args[1]}
+    missing = [k for k in figs if k not in drawn]
+    if missing:
+        raise RuntimeError(f"figure scenarios {missing} are not rows of the comparison table")
+    lams = (5.0, 80.0, 2560.0) if quick else LAMBDAS
+    for ctrl in LAMBDA_CONTROLLERS:
+        tasks.append(rt.Task(f"lambda/{ctrl}", rt.lambda_task, (ctrl, lams, 1.0 if quick else 4.0, str(out)), 2.0))
+    T_l = 1.0 if quick else 2.0
+    for tag, proj in (("proof", False), ("preset", True)):
+        tasks.append(rt.Task(f"lyapunov/{tag}", rt.lyapunov_task, (T_l, proj, quick), 1.5))
+    orients = DEFAULT_ORIENTATIONS[:1] if quick else DEFAULT_ORIENTATIONS
+    margin_ctrls = ("proposed", "proposed-adaptive", "smc-bl")
+    for c in margin_ctrls:
+        tasks.append(rt.Task(f"margins/{c}", rt.margins_task, (c, orients), 1.0))
+    tasks.append(rt.Task("fis", rt.fis_task, (str(out),), 0.5))
+    act_sc = [s.replace(T=T, t_start=t0) for s in actuator_scenarios()] if actuator else []
+    if actuator:
+        tasks.append(rt.Task("capability", rt.capability_task, (quick, str(out)), 0.5))
+        for ctrl in dict.fromkeys(s.controller for s in act_sc):
+            tasks.append(rt.Task(f"actuator/{ctrl}", rt.scenarios_task,
+                                 ([s for s in act_sc if s.controller == ctrl],), 3.0))
+    if run_tuned:
+        from ..data import load_tuned_gains
+
+        for p in load_tuned_gains()["presets"]:
+            tasks.append(rt.Task(f"tuned/{p}", rt.compare_task, (p,), 4.0))
+
+    def done(key, res):
+        if key.startswith("table/"):
+            for r in res["results"]:
+                note(f"{r.scenario.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg")
+        else:
+            note(f"{key} done")
+
+    got = rt.run_tasks(tasks, jobs, done=done)
+    files = [f for r in got.values() if isinstance(r, dict) for f in r.get("files", [])]
+
+    # --- the comparison table and its figures --------------------------------------------------------
+    table = [r for k in got if k.startswith("table/") for r in got[k]["results"]]
+    (out / "results.csv").write_text(table_csv(table))
     files.append(str(out / "results.csv"))
     rows = []
     for r in table:
         ctrl, cond = r.scenario.name.split("/")
         rows.append({"controller": ctrl, "condition": cond, **r.metrics})
     files += save_figure(plot_comparison(rows, "rms_e_deg"), str(out / "compare_rms"))
-    files += save_figure(plot_comparison(rows, "chatter_tv"),
-                         str(out / "compare_chatter"))
+    files += save_figure(plot_comparison(rows, "chatter_tv"), str(out / "compare_chatter"))
 
-    # --- Figures 1-3: the table's own runs (same scenario but for its name), else run --------
-    fig_results = {}
-    for key, sc in FIGURES.items():
-        want = sc.replace(T=T, t_start=t0)
-        r = next((x for x in table if x.response is not None and x.scenario.replace(name=want.name) == want), None)
-        r = run(want) if r is None else ScenarioResult(want, r.response, r.metrics)
-        fig_results[key] = r
-        files += save_figure(plot_tracking(r.response, title=f"Fig. {key[3]}: {scenario_title(sc)}"), str(out / key))
-        note(f"{key}: RMS error {r.metrics['rms_e_deg']:.4g} deg")
-    files += save_figure(plot_shaft_path(fig_results["fig1_proposed_nominal"].response,
-                                         title="shaft tip on the sphere, " + scenario_title(FIGURES["fig1_proposed_nominal"])),
-                         str(out / "shaft_path"))
-
-    # --- lambda sweeps (claim 3) ------------------------------------------------------
-    lam_results = {}
-    for ctrl in LAMBDA_CONTROLLERS:
-        lams = (5.0, 80.0, 2560.0) if quick else LAMBDAS
-        lam_results[ctrl] = run_table(lambda_scenarios(ctrl, lams, T=1.0 if quick else 4.0))
-        for r in lam_results[ctrl]:
-            r.metrics.update(convergence_evidence(r))
-        files += save_figure(plot_lambda_sweep(lam_results[ctrl]), str(out / f"lambda_sweep_{ctrl}"))
-    note("lambda sweeps done")
-
-    # --- Lyapunov (claim 4) on eq. (43) -------------------------------------------------
-    lyap = {}
-    T_l = 1.0 if quick else 2.0
-    for tag, proj in (("proof", False), ("preset", True)):
-        sc_l = lyapunov_scenario(T=T_l, projection=proj)
-        fit = run(sc_l.replace(T=2 * T_l if quick else 8.0, t_start=T_l))  # theta* from a long noise-free run
-        r = run(sc_l)
-        r.metrics.update(paper_lyapunov(r, fit))
-        lyap[tag] = r
-    note("Lyapunov check done")
-
-    # --- linearised margins of the smooth parts ------------------------------------------
-    from ..analysis.linear import DEFAULT_ORIENTATIONS, preset_margins
-
-    orients = DEFAULT_ORIENTATIONS[:1] if quick else DEFAULT_ORIENTATIONS
-    margins = {c: preset_margins(c, orients) for c in ("proposed", "proposed-adaptive", "smc-bl")}
-    note("margins done")
-
+    lam_results = {c: got[f"lambda/{c}"]["results"] for c in LAMBDA_CONTROLLERS}
+    lyap = {tag: got[f"lyapunov/{tag}"] for tag in ("proof", "preset")}
+    margins = {c: got[f"margins/{c}"] for c in margin_ctrls}
     claims = claim_verdicts(table, lam_results, lyap)
+    disc = got["fis"]["discrepancy"]
 
-    # --- FIS and Table 2 --------------------------------------------------------------
-    fis = paper_fis()
-    fig = plot_surface(fis, kind="3d")
-    fig = fig if hasattr(fig, "savefig") else fig.figure
-    fig.axes[0].set_title("paper FIS (Table 1): control surface tau(e, edot), exact centroid")
-    files += save_figure(fig, str(out / "fis_surface"))
-    disc = table2_discrepancy(fis)
-
-    # --- Actuator: capability and coil-current limits ---------------------------------
-    act_rows = []
+    act_rows, cap = [], None
     if actuator:
-        from ..motor import torque_capability
-
-        cap = torque_capability(n_tilt=7 if quick else 13, n_azimuth=12 if quick else 36, spins=3 if quick else 9)
-        files += save_figure(plot_capability(cap), str(out / "torque_capability"))
-        act = run_table([s.replace(T=T, t_start=t0) for s in actuator_scenarios()])
+        cap = got["capability"]["capability"]
+        act = [r for k in got if k.startswith("actuator/") for r in got[k]]
         files += save_figure(plot_actuator_limits(act), str(out / "actuator_limits"))
         act_rows = [{"controller": r.scenario.controller, "i_max": r.scenario.i_max, **r.metrics,
                      "tracking": ("yes" if r.metrics["rms_e_deg"] < 0.1 * r.scenario.radius_deg else "poor"
                                   if r.metrics["rms_e_deg"] < r.scenario.radius_deg else "lost")} for r in act]
-        note("actuator experiment done")
 
-    tuned_md = ""
-    if not quick:  # issue 11: every preset, hand-set vs tuned gains (equal budget), training and held-out sets
-        from ..tuning import compare, comparison_markdown, pareto_figure
+    tuned_md, cmp = "", None
+    if run_tuned:  # issue 11: every preset, hand-set vs tuned gains (equal budget), training and held-out sets
+        from ..sim.studies import Table
+        from ..tuning import comparison_markdown, pareto_figure
 
-        cmp = compare()
+        cmp = Table.concat([got[k] for k in got if k.startswith("tuned/")])
         cmp.to_csv(out / "comparison.csv")
         files.append(str(out / "comparison.csv"))
         files += save_figure(pareto_figure(cmp), str(out / "pareto_heldout"))
         tuned_md = _tuned_section(cmp, comparison_markdown(cmp))
-        note("tuned comparison done")
-    report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0,
-                     cap if actuator else None, margins, orients)
+    elif not quick:
+        tuned_md = ("\n## Tuned comparison\n\nNot run (the NumPy engine would take several minutes): "
+                    "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
+    report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
     (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
     note(f"wrote {len(files)} files to {out}")
-    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap}
+    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp}
 
 
 FUZZY_PRESETS = ("proposed", "proposed-adaptive")

@@ -1,0 +1,196 @@
+"""The independent pieces of :func:`~spherectl.experiments.reproduce`, and a runner that spreads them over processes.
+
+Every task is a module-level function of plain (picklable) arguments that
+runs its simulations, writes its own figures and returns only what the
+report needs: scenario results *without* their responses (the responses of
+an 8 s run weigh megabytes), paths of the files written and log lines.
+:func:`run_tasks` runs a list of tasks in order in this process
+(``jobs=1``) or on a pool of ``jobs`` processes (``spawn`` start method:
+safe with numba's and BLAS's threads), each worker set to one numba and one
+BLAS thread so that the workers, not threads inside each, share the cores.
+Every task is deterministic, so the numbers do not depend on ``jobs``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+__all__ = ["Task", "run_tasks", "default_jobs"]
+
+_THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One piece of work: ``fn(*args)`` under the label ``key`` (``cost``: relative run time, for ordering)."""
+
+    key: str
+    fn: object
+    args: tuple = ()
+    cost: float = 1.0
+
+
+def default_jobs():
+    """Worker processes for ``jobs="auto"``: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _init_worker(backend):
+    from .._backend import set_backend
+
+    set_backend(backend)
+
+
+def run_tasks(tasks, jobs=1, *, done=None):
+    """Run ``tasks``; returns ``{task.key: result}``.
+
+    Parameters
+    ----------
+    tasks : sequence of Task
+    jobs : int
+        1: in this process, in the given order; more: a pool of that many
+        processes, the most expensive tasks first.
+    done : callable, optional
+        ``done(key, result)`` as each task finishes (in the parent process).
+
+    Examples
+    --------
+    >>> run_tasks([Task("a", divmod, (7, 2)), Task("b", pow, (2, 5))])
+    {'a': (3, 1), 'b': 32}
+    """
+    tasks = list(tasks)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a positive int, got {jobs!r}")
+    keys = [t.key for t in tasks]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"task keys must be unique, got {keys}")
+    out = {}
+    if jobs == 1 or len(tasks) <= 1:
+        for t in tasks:
+            out[t.key] = t.fn(*t.args)
+            if done:
+                done(t.key, out[t.key])
+        return out
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from .._backend import get_backend
+
+    saved = {v: os.environ.get(v) for v in _THREAD_VARS}
+    os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))  # inherited by the spawned workers only
+    try:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn"),
+                                 initializer=_init_worker, initargs=(get_backend(),)) as pool:
+            futs = {pool.submit(t.fn, *t.args): t.key for t in sorted(tasks, key=lambda t: -t.cost)}
+            pending = set(futs)
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    out[futs[f]] = f.result()
+                    if done:
+                        done(futs[f], out[futs[f]])
+    finally:
+        for v, old in saved.items():
+            if old is None:
+                os.environ.pop(v, None)
+            else:
+                os.environ[v] = old
+    return {k: out[k] for k in keys}
+
+
+def _light(results):
+    """Scenario results without their responses."""
+    from .scenario import ScenarioResult
+
+    return [ScenarioResult(r.scenario, None, r.metrics) for r in results]
+
+
+# --- the tasks ----------------------------------------------------------------------------------
+
+
+def table_task(scenarios, figures, out):
+    """The conditions of one controller (one batch), and the paper figures drawn from those runs.
+
+    ``figures``: ``{figure_key: (index into scenarios, title)}``; the key
+    ``"shaft_path"`` draws the 3-D shaft path instead of the tracking figure.
+    """
+    from ..plotting import plot_shaft_path, plot_tracking, save_figure
+    from .paper import run_table
+
+    res = run_table(scenarios)
+    files = []
+    for key, (i, title) in figures.items():
+        plot = plot_shaft_path if key == "shaft_path" else plot_tracking
+        files += save_figure(plot(res[i].response, title=title), str(Path(out) / key))
+    return {"results": _light(res), "files": files}
+
+
+def lambda_task(controller, lams, T, out):
+    """One controller's lambda sweep (claim 3) with its convergence evidence and figure."""
+    from ..plotting import plot_lambda_sweep, save_figure
+    from .paper import convergence_evidence, lambda_scenarios, run_table
+
+    res = run_table(lambda_scenarios(controller, lams, T=T))
+    for r in res:
+        r.metrics.update(convergence_evidence(r))
+    files = save_figure(plot_lambda_sweep(res), str(Path(out) / f"lambda_sweep_{controller}"))
+    return {"results": _light(res), "files": files}
+
+
+def lyapunov_task(T, projection, quick):
+    """Claim 4 on eq. (43): theta* from a long noise-free run, then the examined run."""
+    from .lyapunov import paper_lyapunov
+    from .paper import lyapunov_scenario
+    from .scenario import run
+
+    sc = lyapunov_scenario(T=T, projection=projection)
+    fit = run(sc.replace(T=2 * T if quick else 8.0, t_start=T))
+    r = run(sc)
+    r.metrics.update(paper_lyapunov(r, fit))
+    return _light([r])[0]
+
+
+def margins_task(controller, orientations):
+    """Linearised margins of one preset's smooth part."""
+    from ..analysis.linear import preset_margins
+
+    return preset_margins(controller, orientations)
+
+
+def fis_task(out):
+    """The paper FIS's control surface figure and the Table 2 discrepancy."""
+    from ..fuzzy import paper_fis, plot_surface, table2_discrepancy
+    from ..plotting import save_figure
+
+    fis = paper_fis()
+    fig = plot_surface(fis, kind="3d")
+    fig = fig if hasattr(fig, "savefig") else fig.figure
+    fig.axes[0].set_title("paper FIS (Table 1): control surface tau(e, edot), exact centroid")
+    return {"files": save_figure(fig, str(Path(out) / "fis_surface")), "discrepancy": table2_discrepancy(fis)}
+
+
+def capability_task(quick, out):
+    """Torque capability of the default actuator over the workspace, and its figure."""
+    from ..motor import torque_capability
+    from ..plotting import plot_capability, save_figure
+
+    cap = torque_capability(n_tilt=7 if quick else 13, n_azimuth=12 if quick else 36, spins=3 if quick else 9)
+    return {"capability": cap, "files": save_figure(plot_capability(cap), str(Path(out) / "torque_capability"))}
+
+
+def scenarios_task(scenarios):
+    """Run scenarios (batched where they share a structure); results without responses."""
+    from .paper import run_table
+
+    return _light(run_table(scenarios))
+
+
+def compare_task(preset):
+    """The tuned comparison of one preset (:func:`spherectl.tuning.compare`)."""
+    from ..tuning import compare
+
+    return compare(presets=[preset])

@@ -128,3 +128,15 @@ def test_linearisation_input_matrix_is_inverse_inertia_and_keeps_names():
     ])
     np.testing.assert_allclose(lin2.A[3:, 3:], J, rtol=1e-4, atol=1e-6)
     assert np.max(np.abs(lin2.A[3:, 3:])) > 1.0
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    ({"q0": 10**400}, TypeError, "q0 must be a real number"),          # was an OverflowError from float()
+    ({"q0": [0.0, 0.0, float("nan")]}, ValueError, "q0 must be finite"),
+    ({"q0": [0.0, 0.0]}, ValueError, r"3 entries each, got shapes \(2,\)"),
+    ({"q0": [0.0, 0.0, 0.0], "qdot0": "fast"}, TypeError, "qdot0 must be a real number"),
+    ({"q0": [0.0, 0.0, 0.0], "tau0": [1.0, 2.0]}, ValueError, "tau0 must have 3 entries"),
+])
+def test_linearize_plant_refuses_bad_operating_points(kw, exc, match):
+    with pytest.raises(exc, match=match):
+        linearize_plant(spherical_motor(), **kw)

@@ -9,7 +9,7 @@ import control
 import numpy as np
 
 from .._backend import use_numba
-from .._validation import SimulationError, SingularOrientationError, check_dt, check_field
+from .._validation import SimulationError, SingularOrientationError, as_float_array, check_dt, check_field
 from ..blocks import Kernel, make_block, signal_names
 from . import _numba_plant
 from .dynamics import _forward
@@ -268,12 +268,16 @@ def linearize_plant(plant, q0, qdot0=(0.0, 0.0, 0.0), tau0=None, *, name=None):
         raise TypeError("plant must be a block made by spherical_motor()")
     if kern.dt:
         raise ValueError("linearize_plant needs the continuous plant (dt=0)")
-    q0 = np.asarray(q0, float)
-    qdot0 = np.asarray(qdot0, float)
+    q0 = as_float_array(q0, "q0")
+    qdot0 = as_float_array(qdot0, "qdot0")
     if q0.shape != (3,) or qdot0.shape != (3,):
-        raise ValueError("q0 and qdot0 must have 3 entries each")
+        raise ValueError(f"q0 and qdot0 must have 3 entries each, got shapes {q0.shape} and {qdot0.shape}")
     if tau0 is None:
         tau0 = inverse_dynamics(q0, qdot0, np.zeros(3), kern.params)
-    u0 = np.concatenate([tau0, np.zeros(3)]) if kern.disturbance else np.asarray(tau0, float)
+    else:
+        tau0 = as_float_array(tau0, "tau0")
+        if tau0.shape != (3,):
+            raise ValueError(f"tau0 must have 3 entries, got shape {tau0.shape}")
+    u0 = np.concatenate([tau0, np.zeros(3)]) if kern.disturbance else tau0
     x0 = np.concatenate([q0, qdot0])
     return control.linearize(plant, x0, u0, name=name or f"{plant.name}_lin", copy_names=True)

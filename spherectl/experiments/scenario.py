@@ -259,7 +259,7 @@ def _finish(s, resp):
 
 
 #: Scenario fields that may differ inside one batch (the rest must be equal).
-_BATCH_FIELDS = ("name", "uncertainty", "noise_fraction", "seed", "gains", "initial_offset_deg")
+_BATCH_FIELDS = ("name", "uncertainty", "noise_fraction", "seed", "gains", "initial_offset_deg", "i_max")
 
 
 class _CannotBatch(ValueError):
@@ -282,11 +282,13 @@ def run_batched(scenarios):
     """Run scenarios that share one loop structure as one batch.
 
     The scenarios may differ in ``uncertainty``, ``noise_fraction``, ``seed``,
-    the initial offset and the gain ``lam``. Every scenario's loop is built
+    the initial offset, the gain ``lam`` and the coil current limit ``i_max``.
+    Every scenario's loop is built
     (noise-free ones with a zero-power disturbance, so the structure is
     shared); the kernel fields that differ (plant parameters, noise power and
     seed, every field derived from ``lam``: surface slopes, the SMC
-    equivalent's ``kd``, the fuzzy input scaling ``k_d``) are stacked and
+    equivalent's ``kd``, the fuzzy input scaling ``k_d``; the allocator's
+    ``i_max``) are stacked and
     stepped together by :func:`spherectl.run_batch`, with each plant's initial
     state as ``"x0.motor"``. Each row then gets exactly the metrics :func:`run`
     computes; rows the batch engine stops (divergence, singular orientation)
@@ -307,7 +309,7 @@ def run_batched(scenarios):
     scenarios = list(scenarios)
     if len({_batch_key(s) for s in scenarios}) != 1:
         raise ValueError("run_batched needs scenarios that differ only in uncertainty, noise_fraction, seed, "
-                         "initial offset and lam")
+                         "initial offset, lam and i_max")
     noisy = any(s.noise_fraction > 0 for s in scenarios)
     loops = [build_loop(s, disturbance=noisy) for s in scenarios]
     try:
@@ -335,17 +337,20 @@ def run_batched(scenarios):
 
 
 def run_many(scenarios, *, batch=True, progress=None):
-    """Run scenarios, batching consecutive ones that differ only in uncertainty, noise, seed, offset and ``lam``.
+    """Run scenarios, batching consecutive ones that differ only in uncertainty, noise, seed, offset, ``lam``
+    and the coil current limit ``i_max``.
 
-    ``batch=False`` runs each with :func:`run`. Scenarios with the coil
-    actuator are always run one by one. ``progress(scenario, result)`` is called per scenario.
+    Batches of either actuator (``"ideal"`` or ``"coils"``) run on the batch
+    engine (:func:`run_batched`, the same numbers as one by one); a group
+    whose fields cannot be stacked runs one by one. ``batch=False`` runs each
+    with :func:`run`. ``progress(scenario, result)`` is called per scenario.
     """
     scenarios = list(scenarios)
     results = []
     i = 0
     while i < len(scenarios):
         j = i + 1
-        if batch and scenarios[i].actuator == "ideal":
+        if batch:
             while j < len(scenarios) and _batch_key(scenarios[j]) == _batch_key(scenarios[i]):
                 j += 1
         group = scenarios[i:j]

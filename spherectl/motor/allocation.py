@@ -51,6 +51,7 @@ __all__ = [
     "RankDeficientWarning",
     "allocate_currents",
     "allocate_for_matrix",
+    "allocation_core",
     "condition_number",
     "torque_rank",
     "DEFAULT_I_MAX",
@@ -212,6 +213,47 @@ def check_method(method, i_max, *, limited_default):
     return method, i_max
 
 
+def allocation_core(K, T, i_max, method, rcond, feas_tol=1e-9):
+    """The allocation of :func:`allocate_for_matrix` for already validated arguments (no checks, no result object).
+
+    ``K`` (..., 3, n) and ``T`` (..., 3) broadcast against each other;
+    ``i_max`` is a float or an array over the batch shape (one limit per
+    orientation, e.g. stacked over the scenarios of a batch), ignored for
+    ``"min_norm"``. ``"min_norm"`` and ``"scale"`` are vectorised over the
+    batch; ``"bounded"`` solves orientation by orientation.
+
+    Returns
+    -------
+    (K, T, currents, rank, condition)
+        ``K`` and ``T`` broadcast to the common batch shape.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = np.array([[1.0, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1]])
+    >>> u = allocation_core(K, [[3.0, 3, 3], [0.4, 0.4, 0.4]], np.array([1.0, 0.5]), "scale", RCOND)[2]
+    >>> np.round(u, 6).tolist()
+    [[0.333333, 0.333333, 0.333333, 1.0], [0.1, 0.1, 0.1, 0.3]]
+    """
+    K, T = np.asarray(K, dtype=float), np.asarray(T, dtype=float)
+    batch = np.broadcast_shapes(K.shape[:-2], T.shape[:-1])
+    K = np.broadcast_to(K, batch + K.shape[-2:])
+    T = np.broadcast_to(T, batch + (3,))
+    u, rank, cond = _min_norm(K, T, rcond)
+    if method == "scale":
+        peak = np.max(np.abs(u), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.where(peak > i_max, i_max / np.where(peak > 0, peak, 1.0), 1.0)
+        u = u * scale[..., None]
+    elif method == "bounded":
+        n = K.shape[-1]
+        Kf, Tf = K.reshape(-1, 3, n), T.reshape(-1, 3)
+        c = np.broadcast_to(np.asarray(i_max, dtype=float), batch).reshape(-1)
+        u = np.stack([_bounded_one(Kf[k], Tf[k], float(c[k]), rcond, feas_tol) for k in range(Kf.shape[0])])
+        u = u.reshape(batch + (n,))
+    return K, T, u, rank, cond
+
+
 def allocate_for_matrix(K, T, *, i_max=None, method=None, rcond=RCOND, feas_tol=1e-9):
     """Allocate currents for a given torque matrix: ``K u ~= T``.
 
@@ -256,20 +298,7 @@ def allocate_for_matrix(K, T, *, i_max=None, method=None, rcond=RCOND, feas_tol=
     rcond = check_positive(rcond, "rcond")
     feas_tol = check_positive(feas_tol, "feas_tol")
 
-    batch = np.broadcast_shapes(K.shape[:-2], T.shape[:-1])
-    K = np.broadcast_to(K, batch + K.shape[-2:])
-    T = np.broadcast_to(T, batch + (3,))
-    u, rank, cond = _min_norm(K, T, rcond)
-    if method == "scale":
-        peak = np.max(np.abs(u), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scale = np.where(peak > i_max, i_max / np.where(peak > 0, peak, 1.0), 1.0)
-        u = u * scale[..., None]
-    elif method == "bounded":
-        n = K.shape[-1]
-        Kf, Tf = K.reshape(-1, 3, n), T.reshape(-1, 3)
-        u = np.stack([_bounded_one(Kf[k], Tf[k], i_max, rcond, feas_tol) for k in range(Kf.shape[0])])
-        u = u.reshape(batch + (n,))
+    K, T, u, rank, cond = allocation_core(K, T, i_max, method, rcond, feas_tol)
     torque = np.einsum("...ac,...c->...a", K, u)
     residual = _norm(torque - T)
     feasible = residual <= feas_tol * np.maximum(1.0, _norm(T))

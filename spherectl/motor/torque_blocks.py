@@ -27,7 +27,7 @@ import numpy as np
 
 from .._validation import check_dt, check_positive
 from ..blocks import Kernel, make_block, signal_names
-from .allocation import RCOND, allocate_for_matrix, check_method
+from .allocation import RCOND, allocation_core, check_method
 from .kinematics import E_stator, rotation_matrix, stator_from_generalized_torque
 from .torque_model import _k_from_rotation, _layout
 
@@ -53,7 +53,20 @@ class TorqueModelKernel(Kernel):
 
 @dataclasses.dataclass(frozen=True)
 class AllocatorKernel(Kernel):
-    """Math of the allocator block: ``u = (tau_cmd[0..2], q[0..2])`` -> coil currents."""
+    """Math of the allocator block: ``u = (tau_cmd[0..2], q[0..2])`` -> coil currents.
+
+    ``i_max`` (A) may be stacked over a batch (shape ``(N,)``, one limit per
+    scenario, :meth:`~spherectl.blocks.Kernel.batched`) for the limited
+    methods; ``method``, ``layout`` and ``rcond`` are one value per batch.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> k = current_allocator(i_max=2.0).kernel.batched(i_max=np.array([2.0, 0.01]))
+    >>> i = k.output(0.0, np.zeros((2, 0)), [[0.05, 0.0, 0.0, 0.1, 0.0, 0.0]] * 2)
+    >>> np.abs(i).max(axis=1).round(4).tolist()
+    [0.1069, 0.01]
+    """
 
     layout: Any
     method: str = "min_norm"
@@ -62,13 +75,21 @@ class AllocatorKernel(Kernel):
 
     nstates = 0
     feedthrough = True
+    constraints = {"i_max": "positive"}
+    unbatchable = ("rcond",)
+
+    def check_value(self, field, value, label):
+        """``i_max`` is only meaningful for the limited methods (``"min_norm"`` has no limit)."""
+        if field == "i_max" and self.method == "min_norm":
+            raise ValueError(f"{label}: the allocator's method is 'min_norm' (no current limit); build it with "
+                             "i_max (method 'scale' or 'bounded') to set a limit")
 
     def output(self, t, x, u):
         u = np.asarray(u, dtype=float)
         tau_cmd, q = u[..., :3], u[..., 3:6]
         T = stator_from_generalized_torque(q, tau_cmd)
         K = _k_from_rotation(self.layout, rotation_matrix(q))
-        return allocate_for_matrix(K, T, i_max=self.i_max, method=self.method, rcond=self.rcond).currents
+        return allocation_core(K, T, self.i_max, self.method, self.rcond)[2]
 
 
 def torque_model_block(layout=None, *, dt=0, name="torque_model"):

@@ -162,7 +162,7 @@ def allocator_output(t, x, u, y, poles, pol, coils, k_t, phi_max, rcond, i_max, 
     tol = rcond * s[0]
     for j in range(C):
         y[j] = 0.0
-    for k in range(3):
+    for k in range(s.shape[0]):  # min(3, C) singular values
         if s[k] > tol and s[k] > 0:
             ck = (1.0 / s[k]) * (U[0, k] * T0 + U[1, k] * T1 + U[2, k] * T2)
             for j in range(C):

@@ -64,8 +64,9 @@ class AllocatorKernel(Kernel):
     >>> import numpy as np
     >>> k = current_allocator(i_max=2.0).kernel.batched(i_max=np.array([2.0, 0.01]))
     >>> i = k.output(0.0, np.zeros((2, 0)), [[0.05, 0.0, 0.0, 0.1, 0.0, 0.0]] * 2)
-    >>> np.abs(i).max(axis=1).round(4).tolist()
-    [0.1069, 0.01]
+    >>> free = current_allocator().kernel.output(0.0, np.zeros((1, 0)), [[0.05, 0.0, 0.0, 0.1, 0.0, 0.0]])
+    >>> bool(np.allclose(i[0], free[0])), float(np.abs(i[1]).max())   # 2 A is not reached; 10 mA is
+    (True, 0.01)
     """
 
     layout: Any

@@ -162,8 +162,15 @@ def test_batched_conditions_give_the_same_numbers_as_solo_runs():
     for a, b in zip(solo, both):  # the batch loop also carries a (zero) disturbance output: compare by name
         for name in ("q", "qdot", "tau", "tau_eq", "S"):
             np.testing.assert_array_equal(signal(a.response, name), signal(b.response, name))
+    with pytest.raises(ValueError, match="differ only"):  # another controller
+        run_batched([scen[0], scen[1].replace(controller="smc-bl")])
+    # numeric gains may differ (each loop is built with its own; stack_loops stacks what they move) ...
+    kv = [scen[0], scen[1].replace(gains={"Kv": 0.1})]
+    assert table_csv(run_table(kv, batch=False)) == table_csv(run_batched(kv))
+    # ... a non-numeric gain (here a structural choice) may not
+    p = [s.replace(controller="proposed", T=0.2, t_start=0.1) for s in scen[:2]]
     with pytest.raises(ValueError, match="differ only"):
-        run_batched([scen[0], scen[1].replace(gains={"Kv": 0.1})])
+        run_batched([p[0], p[1].replace(gains={"fis_edot": "filtered"})])
     # a lambda sweep batches too (lam moves surface.lam, surface_f.lam and the FIS scaling k_d together)
     from spherectl.experiments import convergence_evidence, lambda_scenarios
 

@@ -124,9 +124,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     lams = (5.0, 80.0, 2560.0) if quick else LAMBDAS
     for ctrl in LAMBDA_CONTROLLERS:
         tasks.append(rt.Task(f"lambda/{ctrl}", rt.lambda_task, (ctrl, lams, 1.0 if quick else 4.0, str(out)), 2.0))
-    T_l = 1.0 if quick else 2.0
-    for tag, proj in (("proof", False), ("preset", True)):
-        tasks.append(rt.Task(f"lyapunov/{tag}", rt.lyapunov_task, (T_l, proj, quick), 1.5))
+    tasks.append(rt.Task("lyapunov", rt.lyapunov_task, (1.0 if quick else 2.0, quick), 2.0))
     orients = DEFAULT_ORIENTATIONS[:1] if quick else DEFAULT_ORIENTATIONS
     margin_ctrls = ("proposed", "proposed-adaptive", "smc-bl")
     for c in margin_ctrls:
@@ -166,7 +164,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     files += save_figure(plot_comparison(rows, "chatter_tv"), str(out / "compare_chatter"))
 
     lam_results = {c: got[f"lambda/{c}"]["results"] for c in LAMBDA_CONTROLLERS}
-    lyap = {tag: got[f"lyapunov/{tag}"] for tag in ("proof", "preset")}
+    lyap = got["lyapunov"]
     margins = {c: got[f"margins/{c}"] for c in margin_ctrls}
     claims = claim_verdicts(table, lam_results, lyap)
     disc = got["fis"]["discrepancy"]

@@ -141,17 +141,20 @@ def lambda_task(controller, lams, T, out):
     return {"results": _light(res), "files": files}
 
 
-def lyapunov_task(T, projection, quick):
-    """Claim 4 on eq. (43): theta* from a long noise-free run, then the examined run."""
+def lyapunov_task(T, quick):
+    """Claim 4 on eq. (43), with and without projection: theta* from a long noise-free run, then the
+    examined run. The two fits run as one batch and the two examined runs as another (they differ only
+    in the consequent bound ``theta_bound``). Returns ``{"proof": result, "preset": result}``."""
     from .lyapunov import paper_lyapunov
-    from .paper import lyapunov_scenario
-    from .scenario import run
+    from .paper import lyapunov_scenario, run_table
 
-    sc = lyapunov_scenario(T=T, projection=projection)
-    fit = run(sc.replace(T=2 * T if quick else 8.0, t_start=T))
-    r = run(sc)
-    r.metrics.update(paper_lyapunov(r, fit))
-    return _light([r])[0]
+    tags = {"proof": False, "preset": True}
+    scs = [lyapunov_scenario(T=T, projection=p) for p in tags.values()]
+    fits = run_table([sc.replace(T=2 * T if quick else 8.0, t_start=T) for sc in scs])
+    runs = run_table(scs)
+    for r, fit in zip(runs, fits):
+        r.metrics.update(paper_lyapunov(r, fit))
+    return dict(zip(tags, _light(runs)))
 
 
 def margins_task(controller, orientations):

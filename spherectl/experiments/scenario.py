@@ -268,27 +268,37 @@ class _CannotBatch(ValueError):
 
 def _batch_key(s):
     d = s.as_dict()
-    return tuple((k, v) for k, v in sorted(d.items()) if k not in _BATCH_FIELDS) + (("lam_only", _non_lam(s)),)
+    return tuple((k, v) for k, v in sorted(d.items()) if k not in _BATCH_FIELDS) + (("gains", _structural_gains(s)),)
 
 
-def _non_lam(s):
-    """Gains other than ``lam``: scenarios batch together only if these agree (lam moves numeric fields only)."""
-    import json
+def _numeric_gain(v):
+    """A gain value that only moves numeric kernel fields: a real number or a flat list of them."""
+    vals = v if isinstance(v, (list, tuple)) else [v]
+    return all(isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+               for x in vals)
 
-    return json.dumps({k: v for k, v in s.gains.items() if k != "lam"}, sort_keys=True, default=str)
+
+def _structural_gains(s):
+    """Gains that are not numbers (a law name, a FIS): scenarios batch together only if these agree.
+
+    Numeric gains may differ: each scenario's loop is built with its own gains and
+    :func:`~spherectl.sim.stack.stack_loops` stacks the kernel fields they move (and
+    refuses, so the group runs one by one, if a number changed the loop's structure).
+    """
+    return json.dumps({k: v for k, v in s.gains.items() if not _numeric_gain(v)}, sort_keys=True, default=str)
 
 
 def run_batched(scenarios):
     """Run scenarios that share one loop structure as one batch.
 
     The scenarios may differ in ``uncertainty``, ``noise_fraction``, ``seed``,
-    the initial offset, the gain ``lam`` and the coil current limit ``i_max``.
-    Every scenario's loop is built
+    the initial offset, numeric gains (``lam``, ``K``, ``theta_bound``, ...) and
+    the coil current limit ``i_max``. Every scenario's loop is built
     (noise-free ones with a zero-power disturbance, so the structure is
     shared); the kernel fields that differ (plant parameters, noise power and
-    seed, every field derived from ``lam``: surface slopes, the SMC
-    equivalent's ``kd``, the fuzzy input scaling ``k_d``; the allocator's
-    ``i_max``) are stacked and
+    seed, every field a gain moves, including those derived from ``lam``:
+    surface slopes, the SMC equivalent's ``kd``, the fuzzy input scaling
+    ``k_d``; the allocator's ``i_max``) are stacked and
     stepped together by :func:`spherectl.run_batch`, with each plant's initial
     state as ``"x0.motor"``. Each row then gets exactly the metrics :func:`run`
     computes; rows the batch engine stops (divergence, singular orientation)
@@ -301,7 +311,7 @@ def run_batched(scenarios):
     Raises
     ------
     ValueError
-        If the scenarios differ in anything else (structure or a non-numeric field).
+        If the scenarios differ in anything else (structure or a non-numeric gain).
     """
     from ..sim.batch import run_batch
     from ..sim.stack import stack_loops
@@ -309,7 +319,7 @@ def run_batched(scenarios):
     scenarios = list(scenarios)
     if len({_batch_key(s) for s in scenarios}) != 1:
         raise ValueError("run_batched needs scenarios that differ only in uncertainty, noise_fraction, seed, "
-                         "initial offset, lam and i_max")
+                         "initial offset, numeric gains and i_max")
     noisy = any(s.noise_fraction > 0 for s in scenarios)
     loops = [build_loop(s, disturbance=noisy) for s in scenarios]
     try:
@@ -337,8 +347,8 @@ def run_batched(scenarios):
 
 
 def run_many(scenarios, *, batch=True, progress=None):
-    """Run scenarios, batching consecutive ones that differ only in uncertainty, noise, seed, offset, ``lam``
-    and the coil current limit ``i_max``.
+    """Run scenarios, batching consecutive ones that differ only in uncertainty, noise, seed, offset, numeric
+    gains and the coil current limit ``i_max``.
 
     Batches of either actuator (``"ideal"`` or ``"coils"``) run on the batch
     engine (:func:`run_batched`, the same numbers as one by one); a group

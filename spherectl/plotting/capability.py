@@ -75,6 +75,10 @@ def plot_capability(cap, *, quantity="radius", threshold=None, ax=None, cmap="vi
     R = np.concatenate([rad, rad[:, :1]], axis=1)
     if tilt.size > 1 and az.size > 2:
         mesh = ax.pcolormesh(A, Tt, V, shading="gouraud", cmap=cmap)
+        # A smooth colour field: in vector output an image at the saving dpi (a Gouraud mesh written
+        # as SVG gradients is slow to write and render, and shows seams in many viewers); the
+        # contour, axes and text stay vectors; raster output is unchanged.
+        mesh.set_rasterized(True)
     else:
         mesh = ax.scatter(A.ravel(), Tt.ravel(), c=V.ravel(), cmap=cmap)
     label = f"capability radius (N m), i_max = {cap.i_max:g} A" if quantity == "radius" else "condition number of K"

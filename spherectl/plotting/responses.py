@@ -5,8 +5,10 @@ import numpy as np
 
 from ..analysis.metrics import signal
 from ..motor.kinematics import shaft_direction
+from .decimate import DEFAULT_MAX_POINTS, minmax_decimate
+from .saving import save_figure  # noqa: F401  (its former home; kept importable from here)
 
-__all__ = ["plot_tracking", "plot_shaft_path", "save_figure", "scenario_title", "chattering_window",
+__all__ = ["plot_tracking", "plot_shaft_path", "scenario_title", "chattering_window",
            "AXIS_NAMES", "CONTROLLER_NAMES"]
 
 AXIS_NAMES = ("alpha", "beta", "gamma")
@@ -79,7 +81,7 @@ def chattering_window(t, tau, *, min_reversals=0.3, width=0.02):
     return (mid - width / 2, mid + width / 2)
 
 
-def plot_tracking(resp, *, title=None, torque_zoom="auto", figsize=(12, 7.5)):
+def plot_tracking(resp, *, title=None, torque_zoom="auto", figsize=(12, 7.5), max_points=DEFAULT_MAX_POINTS):
     """Desired vs actual angle, tracking error and applied torque per axis (3 x 3 grid).
 
     Parameters
@@ -93,6 +95,12 @@ def plot_tracking(resp, *, title=None, torque_zoom="auto", figsize=(12, 7.5)):
         torque shows its switching instead of a solid band. ``"auto"``: an
         inset of 20 ms when the torque chatters (see :func:`chattering_window`).
     figsize : tuple
+    max_points : int or None
+        Each line of a main panel is drawn through at most this many samples,
+        chosen by :func:`~spherectl.plotting.minmax_decimate` (every bin's
+        minimum and maximum, the first and last sample: the same peaks, limits
+        and look, drawn faster); ``None`` draws every sample. The zoom inset
+        always shows every sample of its window.
 
     Returns
     -------
@@ -122,13 +130,17 @@ def plot_tracking(resp, *, title=None, torque_zoom="auto", figsize=(12, 7.5)):
             raise ValueError(f"torque_zoom must be (t0, t1) with t0 < t1, got {torque_zoom!r}")
         torque_zoom = (t0, t1)
     fig, ax = _figure(3, 3, figsize)
+
+    def thin(y):
+        return minmax_decimate(t, y, max_points)
+
     for j, name in enumerate(AXIS_NAMES):
-        ax[j, 0].plot(t, qd[:, j], "k--", lw=1.2, label="desired")
-        ax[j, 0].plot(t, q[:, j], "C0", lw=1.0, label="actual")
+        ax[j, 0].plot(*thin(qd[:, j]), "k--", lw=1.2, label="desired")
+        ax[j, 0].plot(*thin(q[:, j]), "C0", lw=1.0, label="actual")
         ax[j, 0].set_ylabel(f"angle {name} (deg)")
-        ax[j, 1].plot(t, e[:, j], "C3", lw=0.8)
+        ax[j, 1].plot(*thin(e[:, j]), "C3", lw=0.8)
         ax[j, 1].set_ylabel(f"error e_{name} (deg)")
-        ax[j, 2].plot(t, tau[:, j] * 1e3, "C2", lw=0.6)
+        ax[j, 2].plot(*thin(tau[:, j] * 1e3), "C2", lw=0.6)
         ax[j, 2].set_ylabel(f"torque tau_{name} (mN m)")
         for k in range(3):
             ax[j, k].grid(alpha=0.3)
@@ -244,13 +256,3 @@ def plot_shaft_path(resp, *, title=None, ax=None, figsize=(6.5, 6), elev=30, azi
     ax.legend(loc="upper left", fontsize=8)
     ax.set_title(title or "shaft tip on the unit sphere, reference vs actual")
     return fig
-
-
-def save_figure(fig, path_stem, formats=("png", "svg"), dpi=130):
-    """Save ``fig`` as ``path_stem.png`` and ``path_stem.svg``; returns the paths written."""
-    paths = []
-    for fmt in formats:
-        p = f"{path_stem}.{fmt}"
-        fig.savefig(p, dpi=dpi)
-        paths.append(p)
-    return paths

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.metrics import signal
+from .decimate import DEFAULT_MAX_POINTS, minmax_decimate
 
 __all__ = ["plot_lambda_sweep", "plot_comparison", "plot_actuator_limits", "metric_label", "METRIC_LABELS"]
 
@@ -39,11 +40,13 @@ def _figure(ncols, figsize):
     return fig, fig.subplots(1, ncols, squeeze=False)[0]
 
 
-def plot_lambda_sweep(results, *, band_deg=0.5, title=None):
+def plot_lambda_sweep(results, *, band_deg=0.5, title=None, max_points=DEFAULT_MAX_POINTS):
     """Error norm over time for each lambda (log scale) and the time into the band vs lambda.
 
     ``title`` defaults to "lambda sweep: <controller>, 5 deg initial error"-style text
-    from the first result's scenario.
+    from the first result's scenario. Each error line is drawn through at most
+    ``max_points`` samples (:func:`~spherectl.plotting.minmax_decimate`: the same
+    peaks and limits); ``None`` draws every sample.
     """
     fig, (a, b) = _figure(2, (11, 4))
     if title is None and results:
@@ -57,7 +60,8 @@ def plot_lambda_sweep(results, *, band_deg=0.5, title=None):
         lam = r.scenario.gains["lam"]
         if r.response is not None:
             en = np.degrees(np.max(np.abs(signal(r.response, "e")), axis=1))
-            a.semilogy(r.response.time, np.maximum(en, 1e-8), lw=0.9, label=f"lambda={lam:g}")
+            a.semilogy(*minmax_decimate(r.response.time, np.maximum(en, 1e-8), max_points), lw=0.9,
+                       label=f"lambda={lam:g}")
         lams.append(lam)
         tc.append(r.metrics.get("t_conv", np.inf))
     a.axhline(band_deg, color="k", ls=":", lw=0.8)

@@ -16,7 +16,8 @@ def minmax_decimate(x, y, max_points=DEFAULT_MAX_POINTS):
     """Thin a sampled series to about ``max_points`` vertices, keeping its envelope exactly.
 
     The samples are split, in order, into ``(max_points - 2) // 2`` contiguous
-    bins of (nearly) equal sample count; of each bin the sample holding its
+    bins of (nearly) equal sample count (the partition of ``np.array_split``);
+    of each bin the sample holding its
     minimum and the one holding its maximum are kept, in time order (one sample
     if they coincide). The first and last samples are always kept, and so is
     every NaN sample (a line is broken there, as in the full series). So every
@@ -66,8 +67,9 @@ def minmax_decimate(x, y, max_points=DEFAULT_MAX_POINTS):
     if n <= max_points:
         return x, y
     n_bins = (max_points - 2) // 2          # room for the first and last samples
-    edges = np.linspace(0, n, n_bins + 1).astype(np.intp)
-    starts, widths = edges[:-1], np.diff(edges)
+    widths = np.full(n_bins, n // n_bins)   # the partition of np.array_split: the first n % n_bins one longer
+    widths[:n % n_bins] += 1
+    starts = np.concatenate([[0], np.cumsum(widths)[:-1]])
     nan = np.isnan(y)
     keep = [np.array([0, n - 1]), np.flatnonzero(nan),
             starts + _bin_arg(np.where(nan, -np.inf, y), starts, widths, np.argmax, -np.inf),

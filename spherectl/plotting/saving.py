@@ -9,7 +9,7 @@ __all__ = ["save_figure", "layout_once"]
 
 
 def _all_axes(fig):
-    """Every Axes of ``fig``, insets (child axes) included."""
+    """Every Axes of ``fig``, insets (child axes) included, each parent before its insets."""
     out, todo = [], list(fig.axes)
     while todo:
         ax = todo.pop()
@@ -29,12 +29,15 @@ def layout_once(fig, dpi):
     and is then switched off, and every Axes title keeps the position that
     layout gave it; so each ``savefig`` is a single draw. On exit the engine,
     the title placement and the figure's dpi are restored, so later draws lay
-    the figure out again as before.
+    the figure out again as before. (Title placement uses matplotlib's private
+    ``Axes._update_title_position`` and ``_autotitlepos``; the tests compare the
+    PNG with matplotlib's own, so a change there fails a test instead of
+    changing a figure.)
 
     The PNG written inside the block is pixel for pixel the one ``savefig``
     writes without it (the same layout at the same dpi); a vector format uses
-    that layout instead of one recomputed at 72 dpi (positions agree to a
-    fraction of a pixel).
+    that layout instead of one recomputed at 72 dpi (Axes positions agree
+    within 1.5 pt).
 
     Parameters
     ----------
@@ -71,8 +74,9 @@ def layout_once(fig, dpi):
     try:
         fig.set_dpi(dpi)
         engine.execute(fig)               # positions every Axes, suptitle and colorbar
-        for ax in axes:                   # title positions as computed by that layout
-            ax._update_title_position(fig._get_renderer())
+        renderer = fig._get_renderer()
+        for ax in axes:                   # title positions as a draw would compute them from that layout
+            ax._update_title_position(renderer)   # (parents before their insets: _all_axes' order)
             ax._autotitlepos = False
         with mpl.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
             fig.set_layout_engine(None)

@@ -79,6 +79,12 @@ def test_verdicts_follow_the_numbers():
     assert claim_verdicts(table, lam_partial, _lyap(0.5))[1]["verdict"] == "does not hold"
     lam_bad = {"proposed": _lam([1, 10], [1.0, 2.0], [False, False])}
     assert claim_verdicts(table, lam_bad, _lyap(0.5))[2]["verdict"] == "does not hold"
+    few = _lyap(0.99)
+    few["proof"].metrics.update(n_cond=99, runs=8, v_fall_cond_lo=0.95, v_fall_cond_hi=1.0)
+    c4 = claim_verdicts(table, lam_ok, few)[3]
+    assert c4["verdict"] == "inconclusive" and "8 runs pooled" in c4["evidence"] and "(99)" in c4["evidence"]
+    few["proof"].metrics["n_cond"] = 100
+    assert claim_verdicts(table, lam_ok, few)[3]["verdict"] == "holds"
 
 
 def test_reproduce_quick_writes_everything_and_its_csv_reruns_identically(tmp_path):

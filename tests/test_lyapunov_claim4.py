@@ -77,3 +77,36 @@ def test_surface_torque_is_inverse_dynamics_on_the_surface():
     Hdot = (inertia_matrix(q + h * qd, p) - inertia_matrix(q - h * qd, p)) / (2 * h)
     M = Hdot - 2 * coriolis_matrix(q, qd, p)
     np.testing.assert_allclose(M, -np.swapaxes(M, -1, -2), atol=1e-9)
+
+
+def test_wilson_interval_matches_scipy():
+    from scipy.stats import binomtest
+
+    from spherectl.experiments.lyapunov import _wilson
+
+    for k, n in ((20, 21), (137, 172), (0, 10), (10, 10)):
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        np.testing.assert_allclose(_wilson(k, n), (ci.low, ci.high), rtol=1e-3, atol=1e-12)
+    assert all(np.isnan(_wilson(0, 0)))
+
+
+def test_pooled_evidence_counts_every_run():
+    """Pooling a run with itself doubles every count and keeps every fraction; two different runs pool their
+    counts exactly (theta* fitted on both fit runs together)."""
+    from spherectl.experiments import lyapunov_scenario, paper_lyapunov, run_table
+
+    scs = [lyapunov_scenario(T=0.4, offset=o) for o in ((5.0, -5.0, 5.0), (-5.0, 5.0, 5.0))]
+    runs = run_table(scs)
+    one = paper_lyapunov(runs[0])
+    two = paper_lyapunov([runs[0], runs[0]])
+    assert two["runs"] == 2 and two["n"] == 2 * one["n"] and two["n_cond"] == 2 * one["n_cond"]
+    for k in ("cond_fraction", "v_fall_cond", "v_fall_all", "vs_fall_all"):
+        assert two[k] == pytest.approx(one[k], rel=1e-12), k
+    both = paper_lyapunov(runs, runs)
+    a, b = (paper_lyapunov(r, runs) for r in runs)  # same theta* (fitted on both), one run each
+    assert both["n_cond"] == a["n_cond"] + b["n_cond"] and both["n"] == a["n"] + b["n"]
+    if both["n_cond"]:
+        assert both["v_fall_cond"] == pytest.approx(
+            (a["v_fall_cond"] * a["n_cond"] + b["v_fall_cond"] * b["n_cond"]) / both["n_cond"], rel=1e-12)
+    with pytest.raises(ValueError, match="at least one run"):
+        paper_lyapunov([])

@@ -1,7 +1,7 @@
 """The paper's experiments as data, their runner and the reproduction report."""
 from .scenario import Scenario, ScenarioResult, run, build_loop, reference_torque, scenario_metrics
 from .paper import (FIGURES, TABLE_CONTROLLERS, CONDITIONS, CLAIM_RULES, comparison_scenarios, lambda_scenarios,
-                    lyapunov_scenario, actuator_scenarios, run_table, table_csv, claim_verdicts,
+                    lyapunov_scenario, lyapunov_scenarios, LYAPUNOV_OFFSETS, actuator_scenarios, run_table, table_csv, claim_verdicts,
                     convergence_evidence, lambda_limits, LAMBDAS, LAMBDA_CONTROLLERS)
 from .reproduce import reproduce, lyapunov_evidence
 from .lyapunov import surface_torque, fit_theta_star, lyapunov_terms, paper_lyapunov
@@ -9,6 +9,6 @@ from .scenario import initial_plant_state, torque_shares, run_batched, run_many
 
 __all__ = ["Scenario", "ScenarioResult", "run", "build_loop", "reference_torque", "scenario_metrics", "FIGURES",
            "TABLE_CONTROLLERS", "CONDITIONS", "CLAIM_RULES", "comparison_scenarios", "lambda_scenarios",
-           "lyapunov_scenario", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "reproduce",
+           "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "reproduce",
            "lyapunov_evidence", "convergence_evidence", "lambda_limits", "LAMBDAS", "LAMBDA_CONTROLLERS",
            "surface_torque", "fit_theta_star", "lyapunov_terms", "paper_lyapunov", "initial_plant_state", "torque_shares", "run_batched", "run_many"]

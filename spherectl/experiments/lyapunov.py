@@ -115,15 +115,32 @@ def _trajectory(result):
             "tau_sw": tau_sw, "gamma": k.gamma}
 
 
+def _wilson(k, n, z=1.96):
+    """95 % Wilson score interval of a proportion ``k / n`` (NaNs for ``n = 0``)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return float(mid - half), float(mid + half)
+
+
 def paper_lyapunov(result, fit_result=None, *, band=0.0):
-    """Claim-4 evidence on eq. (43) for an adaptive-equivalent run.
+    """Claim-4 evidence on eq. (43) for adaptive-equivalent runs, pooled over the runs given.
+
+    A sliding-mode run is discontinuous: a last-bit difference (another
+    backend, another summation order) flips a switching decision and moves
+    the trajectory, so sample-level statistics of *one* run vary with it. Pass
+    several runs (e.g. from initial errors in several directions) to pool
+    their samples; ``theta*`` is then fitted on all the fit runs together.
 
     Parameters
     ----------
-    result : ScenarioResult
-        The run to examine (its response must be kept).
-    fit_result : ScenarioResult, optional
-        A long noise-free run to estimate ``theta*`` on (default ``result`` itself).
+    result : ScenarioResult or sequence of them
+        The run(s) to examine (responses must be kept).
+    fit_result : ScenarioResult or sequence of them, optional
+        Long noise-free run(s) to estimate one ``theta*`` on (default the examined runs).
     band : float
         Only samples with every ``|S_j| > band`` (rad/s) are counted.
 
@@ -131,22 +148,42 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
     -------
     dict
         ``cond_fraction`` (share of counted samples where the paper's condition
-        holds), ``v_fall_cond`` / ``vs_fall_cond`` (share of those where ``V`` /
-        ``V_S`` fell over the next step), ``v_fall_all`` / ``vs_fall_all`` (over
-        all counted samples), ``rate_agreement`` (RMS of the measured ``dV/dt``
-        minus eq. (57), relative to the RMS of eq. (57), where the condition holds),
-        ``em_rms`` (RMS approximation error, N m), ``alpha_median`` (N m s/rad),
-        ``v_ratio`` (final over initial V), ``n`` (counted samples).
+        holds), ``n_cond`` (how many), ``v_fall_cond`` / ``vs_fall_cond`` (share
+        of those where ``V`` / ``V_S`` fell over the next step) and
+        ``v_fall_cond_lo`` / ``v_fall_cond_hi`` (its 95 % Wilson interval),
+        ``v_fall_all`` / ``vs_fall_all`` (over all counted samples),
+        ``rate_agreement`` (RMS of the measured ``dV/dt`` minus eq. (57),
+        relative to the RMS of eq. (57), where the condition holds), ``em_rms``
+        (RMS approximation error, N m), ``alpha_median`` (N m s/rad),
+        ``v_ratio`` (median over runs of final over initial V), ``n`` (counted
+        samples), ``runs``.
     """
-    tr = _trajectory(result)
-    fit = tr if fit_result is None else _trajectory(fit_result)
-    theta_star = fit_theta_star(fit["zeta"], fit["f_r"])
-    L = lyapunov_terms(tr["S"], tr["H"], tr["theta"], theta_star, tr["zeta"], tr["gamma"], tr["f_r"], tr["tau_sw"])
-    dt = np.diff(tr["t"])
-    dV, dVS = np.diff(L["V"]), np.diff(L["V_S"])
-    counted = np.all(np.abs(tr["S"]) > band, axis=1)[:-1]
-    cond = L["condition"][:-1] & counted
-    rate = L["rate"][:-1]
+    runs = list(result) if isinstance(result, (list, tuple)) else [result]
+    fits = runs if fit_result is None else (list(fit_result) if isinstance(fit_result, (list, tuple))
+                                            else [fit_result])
+    if not runs or not fits:
+        raise ValueError("paper_lyapunov needs at least one run and one fit run")
+    trs = [_trajectory(r) for r in runs]
+    fts = trs if fit_result is None else [_trajectory(f) for f in fits]
+    theta_star = fit_theta_star(np.concatenate([f["zeta"] for f in fts]), np.concatenate([f["f_r"] for f in fts]))
+    parts = {k: [] for k in ("dV", "dVS", "counted", "cond", "rate", "dt", "e_m", "alpha")}
+    v_ratio = []
+    for tr in trs:
+        L = lyapunov_terms(tr["S"], tr["H"], tr["theta"], theta_star, tr["zeta"], tr["gamma"], tr["f_r"],
+                           tr["tau_sw"])
+        counted = np.all(np.abs(tr["S"]) > band, axis=1)[:-1]
+        parts["dV"].append(np.diff(L["V"]))
+        parts["dVS"].append(np.diff(L["V_S"]))
+        parts["counted"].append(counted)
+        parts["cond"].append(L["condition"][:-1] & counted)
+        parts["rate"].append(L["rate"][:-1])
+        parts["dt"].append(np.diff(tr["t"]))
+        parts["e_m"].append(L["e_m"])
+        parts["alpha"].append(L["alpha"])
+        v_ratio.append(L["V"][-1] / L["V"][0])
+    P = {k: np.concatenate(v) for k, v in parts.items()}
+    dV, dVS, counted, cond, rate, dt = (P[k] for k in ("dV", "dVS", "counted", "cond", "rate", "dt"))
+
     def rel_rms(mask):
         if not mask.any():
             return float("nan")
@@ -155,10 +192,13 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
     def frac(mask, x):
         return float(np.mean(x[mask] < 0)) if mask.any() else float("nan")
 
-    return {"n": int(counted.sum()), "cond_fraction": float(cond.sum() / max(counted.sum(), 1)),
-            "v_fall_cond": frac(cond, dV), "vs_fall_cond": frac(cond, dVS),
-            "v_fall_all": frac(counted, dV), "vs_fall_all": frac(counted, dVS),
+    n_cond = int(cond.sum())
+    lo, hi = _wilson(int(np.sum(dV[cond] < 0)), n_cond)
+    return {"n": int(counted.sum()), "runs": len(trs), "n_cond": n_cond,
+            "cond_fraction": float(n_cond / max(counted.sum(), 1)),
+            "v_fall_cond": frac(cond, dV), "v_fall_cond_lo": lo, "v_fall_cond_hi": hi,
+            "vs_fall_cond": frac(cond, dVS), "v_fall_all": frac(counted, dV), "vs_fall_all": frac(counted, dVS),
             "rate_agreement": rel_rms(cond), "rate_agreement_all": rel_rms(counted),
-            "em_rms": float(np.sqrt(np.mean(np.sum(L["e_m"] ** 2, 1)))),
-            "alpha_median": float(np.median(np.abs(L["alpha"]))),
-            "v_ratio": float(L["V"][-1] / L["V"][0])}
+            "em_rms": float(np.sqrt(np.mean(np.sum(P["e_m"] ** 2, 1)))),
+            "alpha_median": float(np.median(np.abs(P["alpha"]))),
+            "v_ratio": float(np.median(v_ratio))}

@@ -18,7 +18,7 @@ from .scenario import Scenario, run_many
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
     "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits",
-    "lyapunov_scenario", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
+    "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "LYAPUNOV_MIN_SAMPLES", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
 ]
 
 #: The three figures of the paper's results section.
@@ -118,17 +118,32 @@ def lambda_limits(results, *, follow=0.25):
             "hold_torque_next": Ia * nxt[0] ** 2 * e0 if nxt else float("nan")}
 
 
-def lyapunov_scenario(T=2.0, *, projection=False):
+#: Initial orientation errors of the claim-4 runs (deg): 5 deg on every axis, in the 8 sign combinations.
+LYAPUNOV_OFFSETS = tuple((a, b, c) for a in (5.0, -5.0) for b in (-5.0, 5.0) for c in (5.0, -5.0))
+
+#: Fewest samples where the paper's condition holds (pooled) for a claim-4 verdict.
+LYAPUNOV_MIN_SAMPLES = 100
+
+
+def lyapunov_scenario(T=2.0, *, projection=False, offset=LYAPUNOV_OFFSETS[0]):
     """Adaptive proposed controller from a 5 deg error, uncertain plant, no noise (claim 4).
 
     ``projection=False`` widens the consequent bounds (``theta_bound=100``) so that
     the projection never acts: the proof (43)-(58) has none, and an active
     projection breaks the cancellation it relies on. ``True``: the preset's bounds.
+    ``offset``: the initial orientation error (deg).
     """
     gains = {} if projection else {"theta_bound": 100.0}
     tag = "preset" if projection else "proof"
-    return Scenario(f"lyapunov/proposed-adaptive/{tag}", "proposed-adaptive", gains=gains, uncertainty=0.3, T=T,
-                    t_start=T / 2, initial_offset_deg=(5.0, -5.0, 5.0))
+    name = f"lyapunov/proposed-adaptive/{tag}" + ("" if tuple(offset) == LYAPUNOV_OFFSETS[0] else
+                                                  "/" + ",".join(f"{v:g}" for v in offset))
+    return Scenario(name, "proposed-adaptive", gains=gains, uncertainty=0.3, T=T, t_start=T / 2,
+                    initial_offset_deg=tuple(float(v) for v in offset))
+
+
+def lyapunov_scenarios(T=2.0, *, projection=False, offsets=LYAPUNOV_OFFSETS):
+    """:func:`lyapunov_scenario` from each initial error in ``offsets`` (claim 4 pools their samples)."""
+    return [lyapunov_scenario(T, projection=projection, offset=o) for o in offsets]
 
 
 def actuator_scenarios(i_max_values=(2.0, 0.02, 0.01, 0.005), T=8.0):
@@ -190,10 +205,11 @@ CLAIM_RULES = {
        "lambda (5 % tolerance); holds if (a), (b), (c) all hold, partially holds if (a) and one of (b), (c) hold",
     4: "evaluated on the paper's Lyapunov function V = 1/2 S^T H S + sum_j |theta*_j - theta_j|^2 / (2 gamma_j) "
        "(eq. 43; measured S = edot + lambda e, true H; theta* by least squares of the surface torque f_r on zeta "
-       "along a noise-free 8 s run) along the adaptive controller's run from a 5 deg error on the uncertain "
-       "plant with the projection inactive (the proof has none): holds if V falls over the next sample at "
-       ">= 95 % of the samples where the paper's condition alpha_j |S_j| > |e_mj| holds on every axis "
-       "(alpha_j S_j = the non-fuzzy torque, e_m = f_r - theta*^T zeta)",
+       "along noise-free 8 s runs) along the adaptive controller's runs from 5 deg errors in the 8 sign "
+       "combinations on the uncertain plant with the projection inactive (the proof has none), their samples "
+       "pooled: holds if V falls over the next sample at >= 95 % of the samples where the paper's condition "
+       "alpha_j |S_j| > |e_mj| holds on every axis (alpha_j S_j = the non-fuzzy torque, e_m = f_r - theta*^T zeta); "
+       f"inconclusive with fewer than {LYAPUNOV_MIN_SAMPLES} such samples",
 }
 
 
@@ -262,8 +278,12 @@ def claim_verdicts(table, lam_results, lyap):
     out.append({"claim": 3, "text": "Large lambda gives a fast but eventually unstable response; small lambda "
                                     "a slow but stable one.", "evidence": " | ".join(ev3), "verdict": v3})
     la = lyap["proof"].metrics
-    ev = (f"condition held at {100 * la['cond_fraction']:.1f} % of {la['n']} samples; there V fell at "
-          f"{100 * la['v_fall_cond']:.1f} % (V_S alone at {100 * la['vs_fall_cond']:.1f} %); over all samples V fell "
+    pooled = (f"{la['runs']} runs pooled, " if la.get("runs", 1) > 1 else "")
+    ci = (f" (95 % interval {100 * la['v_fall_cond_lo']:.1f}-{100 * la['v_fall_cond_hi']:.1f} %)"
+          if "v_fall_cond_lo" in la else "")
+    ev = (f"{pooled}condition held at {100 * la['cond_fraction']:.1f} % of {la['n']} samples"
+          f"{' (' + str(la['n_cond']) + ')' if 'n_cond' in la else ''}; there V fell at "
+          f"{100 * la['v_fall_cond']:.1f} %{ci} (V_S alone at {100 * la['vs_fall_cond']:.1f} %); over all samples V fell "
           f"at {100 * la['v_fall_all']:.1f} % (V_S {100 * la['vs_fall_all']:.1f} %); measured dV/dt vs eq. (57): "
           f"RMS relative difference {la['rate_agreement']:.3g}; RMS approximation error e_m {la['em_rms']:.3g} N m, "
           f"median alpha {la['alpha_median']:.3g} N m s/rad; V end/start {la['v_ratio']:.3g}")
@@ -271,8 +291,10 @@ def claim_verdicts(table, lam_results, lyap):
         lp = lyap["preset"].metrics
         ev += (f". With the preset's projection bounds: condition at {100 * lp['cond_fraction']:.1f} %, V fell "
                f"there at {100 * lp['v_fall_cond']:.1f} %, dV/dt vs eq. (57) {lp['rate_agreement']:.3g}")
+    v4 = (_verdict(la["v_fall_cond"] >= 0.95) if la.get("n_cond", LYAPUNOV_MIN_SAMPLES) >= LYAPUNOV_MIN_SAMPLES
+          else "inconclusive")
     out.append({"claim": 4, "text": "The adaptive law (50)-(55) makes V non-increasing when alpha|S_j| > e_mj.",
-                "evidence": ev, "verdict": _verdict(la["v_fall_cond"] >= 0.95)})
+                "evidence": ev, "verdict": v4})
     for c in out:
         c["rule"] = CLAIM_RULES[c["claim"]]
     return out

@@ -312,11 +312,16 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     s.append("\n## Lyapunov check (claim 4) on eq. (43)\n\n")
     s.append("The proof assumes the unfiltered surface S = (qd_dot - qdot) + lambda e, no projection and no "
              "leakage; `proposed-adaptive` uses that S in every block. `proof`: consequent bounds widened so the "
-             "projection never acts; `preset`: the preset's bounds.\n\n")
-    s.append(_md_table([{"run": k, **r.metrics} for k, r in lyap.items()],
-                       ["run", "n", "cond_fraction", "v_fall_cond", "vs_fall_cond", "v_fall_all", "vs_fall_all",
-                        "rate_agreement", "em_rms", "alpha_median", "v_ratio"],
-                       {c: "{:.4g}" for c in ("cond_fraction", "v_fall_cond", "vs_fall_cond", "v_fall_all",
+             "projection never acts, runs from 5 deg errors in the 8 sign combinations, samples pooled (a "
+             "sliding-mode run is discontinuous: a last-bit difference flips a switching decision, so one run's "
+             "sample counts vary with the backend; pooled, they do not decide the verdict); `preset`: the "
+             "preset's bounds, one run. `n_cond`: samples where the condition holds; `ci`: 95 % Wilson interval "
+             "of `v_fall_cond`.\n\n")
+    lrows = [{"run": k, **r.metrics, "ci": f"{r.metrics['v_fall_cond_lo']:.3f}-{r.metrics['v_fall_cond_hi']:.3f}"}
+             for k, r in lyap.items()]
+    s.append(_md_table(lrows, ["run", "runs", "n", "n_cond", "v_fall_cond", "ci", "vs_fall_cond", "v_fall_all",
+                               "vs_fall_all", "rate_agreement", "em_rms", "alpha_median", "v_ratio"],
+                       {c: "{:.4g}" for c in ("v_fall_cond", "vs_fall_cond", "v_fall_all",
                                               "vs_fall_all", "rate_agreement", "em_rms", "alpha_median",
                                               "v_ratio")}))
     s.append("\n## Table 2 vs Table 1\n\nThe paper's printed 13x13 lookup (Table 2) against the exact centroid "

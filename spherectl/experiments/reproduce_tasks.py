@@ -142,19 +142,23 @@ def lambda_task(controller, lams, T, out):
 
 
 def lyapunov_task(T, quick):
-    """Claim 4 on eq. (43), with and without projection: theta* from a long noise-free run, then the
-    examined run. The two fits run as one batch and the two examined runs as another (they differ only
-    in the consequent bound ``theta_bound``). Returns ``{"proof": result, "preset": result}``."""
+    """Claim 4 on eq. (43): the proof's setting (projection inactive) from the 8 initial errors of
+    :data:`~spherectl.experiments.paper.LYAPUNOV_OFFSETS`, pooled, and the preset's bounds from the first
+    one. Every run has a noise-free fit run (``8 s``; ``2 T`` in quick mode) for ``theta*``. The fit runs
+    run as one batch and the examined runs as another (they differ only in the initial error and the
+    consequent bound). Returns ``{"proof": result, "preset": result}``: the first run of each, with the
+    (pooled) :func:`~spherectl.experiments.lyapunov.paper_lyapunov` metrics."""
     from .lyapunov import paper_lyapunov
-    from .paper import lyapunov_scenario, run_table
+    from .paper import lyapunov_scenario, lyapunov_scenarios, run_table
 
-    tags = {"proof": False, "preset": True}
-    scs = [lyapunov_scenario(T=T, projection=p) for p in tags.values()]
+    proof = lyapunov_scenarios(T=T)
+    scs = proof + [lyapunov_scenario(T=T, projection=True)]
     fits = run_table([sc.replace(T=2 * T if quick else 8.0, t_start=T) for sc in scs])
     runs = run_table(scs)
-    for r, fit in zip(runs, fits):
-        r.metrics.update(paper_lyapunov(r, fit))
-    return dict(zip(tags, _light(runs)))
+    n = len(proof)
+    runs[0].metrics.update(paper_lyapunov(runs[:n], fits[:n]))
+    runs[n].metrics.update(paper_lyapunov(runs[n], fits[n]))
+    return {"proof": _light(runs[:1])[0], "preset": _light(runs[n:])[0]}
 
 
 def margins_task(controller, orientations):

@@ -2,12 +2,16 @@
 
 The NumPy implementation (:meth:`spherectl.motor.plant.MotorKernel.update`
 with ``dt > 0``) is the reference. :func:`rk4_zoh` computes the same step
-with a compiled loop over the batch rows, with the same arithmetic in the same
-order (no ``fastmath``), so results agree with the NumPy path to rounding of
-``sin``/``cos`` (tested to 1e-12; usually bit for bit).
+with a compiled loop over the batch rows (:func:`spherectl.motor._numba_dynamics.zoh_rows`,
+the one compiled copy of the rotor dynamics, shared with the compiled loop's
+twins), with the same arithmetic in the same order (no ``fastmath``), so
+results agree with the NumPy path to rounding of ``sin``/``cos`` (tested to
+1e-12; usually bit for bit).
 
-The backend is chosen by the one switch in :mod:`spherectl._backend`; kernels
-compile on first use (cached on disk) so importing spherectl stays fast.
+The backend is chosen by the one switch in :mod:`spherectl._backend`; numba is
+imported on first use and the kernels are module-level ``cache=True`` functions
+(machine code loaded from disk by a second process), so importing spherectl
+stays fast.
 """
 from __future__ import annotations
 
@@ -20,96 +24,14 @@ __all__ = ["rk4_zoh"]
 _state = {"kernel": None}
 
 
-def _compile():
-    import numba
-
-    @numba.njit(cache=True, inline="always")
-    def _acc(q0, q1, q2, v0, v1, v2, tau0, tau1, tau2, Ia, Ip, f0, f1, f2, mgl):
-        # Same operations, in the same order, as dynamics._bias and dynamics._forward.
-        sb = np.sin(q1)
-        cb = np.cos(q1)
-        sbcb = sb * cb
-        b0 = 2.0 * (Ip - Ia) * sbcb * v0 * v1 + Ip * cb * v1 * v2
-        b1 = (Ia - Ip) * sbcb * v0 * v0 - Ip * cb * v0 * v2
-        b2 = Ip * cb * v0 * v1
-        if mgl != 0.0:
-            sa = np.sin(q0)
-            ca = np.cos(q0)
-            b0 -= mgl * sa * cb
-            b1 -= mgl * ca * sb
-        b0 += f0 * v0
-        b1 += f1 * v1
-        b2 += f2 * v2
-        r0 = tau0 - b0
-        r1 = tau1 - b1
-        r2 = tau2 - b2
-        add = (r0 - sb * r2) / (Ia * cb * cb)
-        return add, r1 / Ia, r2 / Ip - sb * add, abs(cb)
-
-    @numba.njit(cache=True)
-    def _rk4(x, tau, Ia, Ip, fr, mgl, h, nsub, tol, out, bad):
-        n = x.shape[0]
-        hh = 0.5 * h
-        h6 = h / 6.0
-        for i in range(n):
-            a, b, c, d = Ia[i], Ip[i], mgl[i], tau[i, 0]
-            t1, t2 = tau[i, 1], tau[i, 2]
-            g0, g1, g2 = fr[i, 0], fr[i, 1], fr[i, 2]
-            y0, y1, y2, y3, y4, y5 = x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5]
-            flag = False
-            for _ in range(nsub):
-                # k1
-                k10, k11, k12 = y3, y4, y5
-                k13, k14, k15, cb = _acc(y0, y1, y2, y3, y4, y5, d, t1, t2, a, b, g0, g1, g2, c)
-                flag |= cb < tol
-                # k2
-                z0 = y0 + hh * k10
-                z1 = y1 + hh * k11
-                z2 = y2 + hh * k12
-                z3 = y3 + hh * k13
-                z4 = y4 + hh * k14
-                z5 = y5 + hh * k15
-                k20, k21, k22 = z3, z4, z5
-                k23, k24, k25, cb = _acc(z0, z1, z2, z3, z4, z5, d, t1, t2, a, b, g0, g1, g2, c)
-                flag |= cb < tol
-                # k3
-                z0 = y0 + hh * k20
-                z1 = y1 + hh * k21
-                z2 = y2 + hh * k22
-                z3 = y3 + hh * k23
-                z4 = y4 + hh * k24
-                z5 = y5 + hh * k25
-                k30, k31, k32 = z3, z4, z5
-                k33, k34, k35, cb = _acc(z0, z1, z2, z3, z4, z5, d, t1, t2, a, b, g0, g1, g2, c)
-                flag |= cb < tol
-                # k4
-                z0 = y0 + h * k30
-                z1 = y1 + h * k31
-                z2 = y2 + h * k32
-                z3 = y3 + h * k33
-                z4 = y4 + h * k34
-                z5 = y5 + h * k35
-                k40, k41, k42 = z3, z4, z5
-                k43, k44, k45, cb = _acc(z0, z1, z2, z3, z4, z5, d, t1, t2, a, b, g0, g1, g2, c)
-                flag |= cb < tol
-                y0 = y0 + h6 * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
-                y1 = y1 + h6 * (k11 + 2.0 * k21 + 2.0 * k31 + k41)
-                y2 = y2 + h6 * (k12 + 2.0 * k22 + 2.0 * k32 + k42)
-                y3 = y3 + h6 * (k13 + 2.0 * k23 + 2.0 * k33 + k43)
-                y4 = y4 + h6 * (k14 + 2.0 * k24 + 2.0 * k34 + k44)
-                y5 = y5 + h6 * (k15 + 2.0 * k25 + 2.0 * k35 + k45)
-            out[i, 0], out[i, 1], out[i, 2] = y0, y1, y2
-            out[i, 3], out[i, 4], out[i, 5] = y3, y4, y5
-            bad[i] = flag
-
-    return _rk4
-
-
 def _kernel():
+    """The compiled row loop :func:`spherectl.motor._numba_dynamics.zoh_rows` (numba imported on first use)."""
     if _state["kernel"] is None:
         if not numba_available():
             raise ImportError("numba is not installed: pip install spherectl[fast]")
-        _state["kernel"] = _compile()
+        from ._numba_dynamics import zoh_rows
+
+        _state["kernel"] = zoh_rows
     return _state["kernel"]
 
 

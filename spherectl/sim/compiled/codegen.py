@@ -49,7 +49,7 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.motor._numba_plant", "spherectl.fuzzy._numba", __name__}
+    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba", __name__}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:

@@ -3,8 +3,10 @@ model-based inverse dynamics (equivalent part, computed torque), switching laws,
 adaptive fuzzy switching, PID and the junctions (sum, saturation, zero).
 
 Written as loops over the three axes with the kernels' operations in the same
-order. Derivative-filter poles ``exp(-dt / tau_f)`` are computed once in Python
-by the same :func:`~spherectl.controllers.common.lowpass_pole` the kernels use.
+order. The inverse dynamics ``H(q) a + N(q, qdot)`` is the one compiled copy
+of the rotor dynamics, :func:`spherectl.motor._numba_dynamics.inverse`.
+Derivative-filter poles ``exp(-dt / tau_f)`` are computed once in Python by
+the same :func:`~spherectl.controllers.common.lowpass_pole` the kernels use.
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from ....controllers.model_based import InverseDynamicsKernel
 from ....controllers.pid import PIDKernel
 from ....controllers.surface import ErrorKernel, FilteredDerivativeKernel, SurfaceKernel
 from ....controllers.switching import SwitchingKernel
+from ....motor._numba_dynamics import inverse
 from ....motor.params import coefficients
 from ..registry import Param, Twin, register_twin
 
@@ -69,30 +72,7 @@ def inverse_dynamics_output(t, x, u, y, Ia, Ip, fr, mgl, kp, kd):
     a0 = u[0] + kd[0] * u[6] + kp[0] * u[3]
     a1 = u[1] + kd[1] * u[7] + kp[1] * u[4]
     a2 = u[2] + kd[2] * u[8] + kp[2] * u[5]
-    q0, q1 = u[9], u[10]
-    v0, v1, v2 = u[12], u[13], u[14]
-    sb = np.sin(q1)
-    cb = np.cos(q1)
-    # inertia matrix (dynamics._inertia)
-    H00 = Ia * cb ** 2 + Ip * sb ** 2
-    H02 = Ip * sb
-    # bias (dynamics._bias)
-    sbcb = sb * cb
-    b0 = 2.0 * (Ip - Ia) * sbcb * v0 * v1 + Ip * cb * v1 * v2
-    b1 = (Ia - Ip) * sbcb * v0 * v0 - Ip * cb * v0 * v2
-    b2 = Ip * cb * v0 * v1
-    if mgl != 0.0:
-        sa = np.sin(q0)
-        ca = np.cos(q0)
-        b0 -= mgl * sa * cb
-        b1 -= mgl * ca * sb
-    if fr[0] != 0.0 or fr[1] != 0.0 or fr[2] != 0.0:
-        b0 += fr[0] * v0
-        b1 += fr[1] * v1
-        b2 += fr[2] * v2
-    y[0] = (H00 * a0 + 0.0 * a1 + H02 * a2) + b0
-    y[1] = (0.0 * a0 + Ia * a1 + 0.0 * a2) + b1
-    y[2] = (H02 * a0 + 0.0 * a1 + Ip * a2) + b2
+    y[0], y[1], y[2] = inverse(u[9], u[10], u[12], u[13], u[14], a0, a1, a2, Ia, Ip, fr[0], fr[1], fr[2], mgl)
 
 
 def _inverse_params(k, n):

@@ -1,54 +1,48 @@
 """Twin of :class:`spherectl.motor.plant.MotorKernel` (sampled: zero-order-hold RK4).
 
-The step itself is the plant's own compiled kernel
-(:mod:`spherectl.motor._numba_plant`, the ``_rk4`` loop over rows), called on
-one-row scratch buffers, so the math exists once.
+The step itself is the plant's own compiled row step
+(:func:`spherectl.motor._numba_dynamics.zoh_row`, which the plant's batch
+kernel runs for every row), so the math exists once.
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-from ....motor import _numba_plant, plant as _plant
+from ....motor import plant as _plant
+from ....motor._numba_dynamics import zoh_row
 from ....motor.params import coefficients
 from ....motor.plant import MotorKernel
 from ..registry import Param, Twin, register_twin
 
 __all__ = ["motor_output", "motor_update", "motor_update_dist", "motor_check"]
 
-rk4 = _numba_plant._kernel()
 #: Angles beyond this (rad) lose sin/cos accuracy: health code 5 (the plant kernel's Q_MAX where it has one).
 Q_MAX = float(getattr(_plant, "Q_MAX", 1e6))
 
 
 @numba.njit(cache=True)
-def motor_output(t, x, u, y, Ia, Ip, fr, mgl, h, nsub, tol, xb, tb, ob, bb):
+def motor_output(t, x, u, y, Ia, Ip, fr, mgl, h, nsub, tol):
     for i in range(6):
         y[i] = x[i]
 
 
 @numba.njit(cache=True)
-def motor_update(t, x, u, xn, Ia, Ip, fr, mgl, h, nsub, tol, xb, tb, ob, bb):
-    for i in range(6):
-        xb[0, i] = x[i]
-    for i in range(3):
-        tb[0, i] = u[i]
-    rk4(xb, tb, Ia, Ip, fr, mgl, h, nsub, tol, ob, bb)
-    for i in range(6):
-        xn[i] = ob[0, i]
-    return bb[0]
+def _step(x, t0, t1, t2, xn, Ia, Ip, fr, mgl, h, nsub, tol):
+    y0, y1, y2, y3, y4, y5, bad = zoh_row(x[0], x[1], x[2], x[3], x[4], x[5], t0, t1, t2,
+                                          Ia, Ip, fr[0], fr[1], fr[2], mgl, h, nsub, tol)
+    xn[0], xn[1], xn[2], xn[3], xn[4], xn[5] = y0, y1, y2, y3, y4, y5
+    return bad
 
 
 @numba.njit(cache=True)
-def motor_update_dist(t, x, u, xn, Ia, Ip, fr, mgl, h, nsub, tol, xb, tb, ob, bb):
-    for i in range(6):
-        xb[0, i] = x[i]
-    for i in range(3):
-        tb[0, i] = u[i] + u[3 + i]
-    rk4(xb, tb, Ia, Ip, fr, mgl, h, nsub, tol, ob, bb)
-    for i in range(6):
-        xn[i] = ob[0, i]
-    return bb[0]
+def motor_update(t, x, u, xn, Ia, Ip, fr, mgl, h, nsub, tol):
+    return _step(x, u[0], u[1], u[2], xn, Ia, Ip, fr, mgl, h, nsub, tol)
+
+
+@numba.njit(cache=True)
+def motor_update_dist(t, x, u, xn, Ia, Ip, fr, mgl, h, nsub, tol):
+    return _step(x, u[0] + u[3], u[1] + u[4], u[2] + u[5], xn, Ia, Ip, fr, mgl, h, nsub, tol)
 
 
 @numba.njit(cache=True)
@@ -71,9 +65,8 @@ def motor_check(x, qdot_max, cos_margin):
 def _params(k, n):
     Ia, Ip, fr, mgl = coefficients(k.params)
     h = float(k.dt / k.substeps)
-    return [Param(Ia, row="slice"), Param(Ip, row="slice"), Param(fr, tail=(3,), row="slice"),
-            Param(mgl, row="slice"), Param(h), Param(int(k.substeps), dtype=np.int64), Param(float(k.tol)),
-            Param.scratch((1, 6)), Param.scratch((1, 3)), Param.scratch((1, 6)), Param.scratch((1,), np.bool_)]
+    return [Param(Ia), Param(Ip), Param(fr, tail=(3,)), Param(mgl), Param(h),
+            Param(int(k.substeps), dtype=np.int64), Param(float(k.tol))]
 
 
 register_twin(MotorKernel, Twin(

@@ -15,6 +15,11 @@ them by ``module.name``. This module imports numba: import it only where numba
 is wanted (``_numba_plant`` does so lazily). Without numba the functions are
 plain Python (slow, same results).
 
+numba's on-disk cache of a function is keyed by its own file only: the cached
+twins that call these functions (``spherectl/sim/compiled/twins/plant.py``,
+``control.py``) do not see an edit of this file. After editing it, delete the
+numba cache of spherectl (``find spherectl -name '*.nbi' -delete``).
+
 Examples
 --------
 >>> import numpy as np
@@ -110,6 +115,22 @@ def inverse(q0, q1, v0, v1, v2, a0, a1, a2, Ia, Ip, f0, f1, f2, mgl):
 
 
 @_njit_inline
+def _stage(y0, y1, y3, y4, y5, c, d0, d1, d3, d4, d5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl):
+    """An RK4 stage at ``z = y + c d`` (``d``: the previous stage's derivative; gamma does not enter):
+    returns the stage's derivative ``(zdot_q, qddot(z))`` and ``|cos beta|`` there."""
+    z3 = y3 + c * d3
+    z4 = y4 + c * d4
+    z5 = y5 + c * d5
+    a0, a1, a2, acb = forward(y0 + c * d0, y1 + c * d1, z3, z4, z5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
+    return z3, z4, z5, a0, a1, a2, acb
+
+
+@_njit_inline
+def _rk4_sum(y, h6, k1, k2, k3, k4):
+    return y + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@_njit_inline
 def zoh_row(y0, y1, y2, y3, y4, y5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl, h, nsub, tol):
     """One zero-order-hold step of one row: ``nsub`` classical RK4 steps of length ``h``, torque held.
 
@@ -120,43 +141,17 @@ def zoh_row(y0, y1, y2, y3, y4, y5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl, h, nsub
     h6 = h / 6.0
     flag = False
     for _ in range(nsub):
-        # k1
-        k10, k11, k12 = y3, y4, y5
-        k13, k14, k15, cb = forward(y0, y1, y3, y4, y5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
-        flag |= cb < tol
-        # k2
-        z0 = y0 + hh * k10
-        z1 = y1 + hh * k11
-        z3 = y3 + hh * k13
-        z4 = y4 + hh * k14
-        z5 = y5 + hh * k15
-        k20, k21, k22 = z3, z4, z5
-        k23, k24, k25, cb = forward(z0, z1, z3, z4, z5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
-        flag |= cb < tol
-        # k3
-        z0 = y0 + hh * k20
-        z1 = y1 + hh * k21
-        z3 = y3 + hh * k23
-        z4 = y4 + hh * k24
-        z5 = y5 + hh * k25
-        k30, k31, k32 = z3, z4, z5
-        k33, k34, k35, cb = forward(z0, z1, z3, z4, z5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
-        flag |= cb < tol
-        # k4
-        z0 = y0 + h * k30
-        z1 = y1 + h * k31
-        z3 = y3 + h * k33
-        z4 = y4 + h * k34
-        z5 = y5 + h * k35
-        k40, k41, k42 = z3, z4, z5
-        k43, k44, k45, cb = forward(z0, z1, z3, z4, z5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
-        flag |= cb < tol
-        y0 = y0 + h6 * (k10 + 2.0 * k20 + 2.0 * k30 + k40)
-        y1 = y1 + h6 * (k11 + 2.0 * k21 + 2.0 * k31 + k41)
-        y2 = y2 + h6 * (k12 + 2.0 * k22 + 2.0 * k32 + k42)
-        y3 = y3 + h6 * (k13 + 2.0 * k23 + 2.0 * k33 + k43)
-        y4 = y4 + h6 * (k14 + 2.0 * k24 + 2.0 * k34 + k44)
-        y5 = y5 + h6 * (k15 + 2.0 * k25 + 2.0 * k35 + k45)
+        k13, k14, k15, cb1 = forward(y0, y1, y3, y4, y5, t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
+        k20, k21, k22, k23, k24, k25, cb2 = _stage(y0, y1, y3, y4, y5, hh, y3, y4, k13, k14, k15,
+                                                   t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
+        k30, k31, k32, k33, k34, k35, cb3 = _stage(y0, y1, y3, y4, y5, hh, k20, k21, k23, k24, k25,
+                                                   t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
+        k40, k41, k42, k43, k44, k45, cb4 = _stage(y0, y1, y3, y4, y5, h, k30, k31, k33, k34, k35,
+                                                   t0, t1, t2, Ia, Ip, f0, f1, f2, mgl)
+        flag |= cb1 < tol or cb2 < tol or cb3 < tol or cb4 < tol
+        y0, y1, y2, y3, y4, y5 = (_rk4_sum(y0, h6, y3, k20, k30, k40), _rk4_sum(y1, h6, y4, k21, k31, k41),
+                                  _rk4_sum(y2, h6, y5, k22, k32, k42), _rk4_sum(y3, h6, k13, k23, k33, k43),
+                                  _rk4_sum(y4, h6, k14, k24, k34, k44), _rk4_sum(y5, h6, k15, k25, k35, k45))
     return y0, y1, y2, y3, y4, y5, flag
 
 

@@ -118,7 +118,7 @@ def build_parser():
     r.add_argument("--no-actuator", action="store_true", help="skip the coil-current experiment")
     t = r.add_mutually_exclusive_group()
     t.add_argument("--tuned", dest="tuned", action="store_const", const=True, default="auto",
-                   help="run the tuned comparison of every preset, even on the NumPy engine (minutes); "
+                   help="run the tuned comparison of every preset, even on the NumPy engine (about a minute more); "
                         "auto: only with numba")
     t.add_argument("--no-tuned", dest="tuned", action="store_const", const=False, help="skip the tuned comparison")
     r.add_argument("--jobs", type=_jobs, default="auto",

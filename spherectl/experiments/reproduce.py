@@ -66,7 +66,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     tuned : {"auto", True, False}
         Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
         ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it takes minutes, so it is then skipped with a message (pass ``True`` to run it).
+        NumPy engine it more than doubles the run time (48 runs of 8 s per preset), so it is then skipped with a
+        message and a report note (pass ``True`` to run it).
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
         here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
@@ -93,7 +94,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         tuned = use_numba()
         if not tuned and not quick:
             log("tuned comparison skipped: it needs the compiled loop step (pip install spherectl[fast]) to take "
-                "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (several minutes)")
+                "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (about a minute more on 2 cores)")
     run_tuned = bool(tuned) and not quick
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -189,7 +190,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         files += save_figure(pareto_figure(cmp), str(out / "pareto_heldout"))
         tuned_md = _tuned_section(cmp, comparison_markdown(cmp))
     elif not quick:
-        tuned_md = ("\n## Tuned comparison\n\nNot run (the NumPy engine would take several minutes): "
+        tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it about doubles the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
     report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
     (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))

@@ -9,7 +9,7 @@ from scipy.optimize import minimize_scalar
 import spherectl as sc
 from spherectl.data import apply_tuned_gains, load_tuned_gains
 from spherectl.tuning import (PENALTY, ITAEObjective, ScenarioSet, TrackingObjective, evaluate, minimise,
-                              population_plan, search_space, training_set, tune)
+                              population_plan, search_space, training_set, training_sets, tune)
 
 SMALL = training_set(2, T=1.0, t_start=0.5)
 
@@ -187,8 +187,17 @@ def test_heldout_sets_do_not_overlap_training():
     ratios = np.array([[p.Ia / nom.Ia, p.Ip / nom.Ip] for p in tr.params])
     assert ((ratios >= 0.7) & (ratios <= 1.3)).all() and np.ptp(ratios) > 0.2  # +-30 %, actually spread
     held = heldout_sets()
-    assert set(held) == {"seeds", "inertia-outside", "com-gravity", "circle-30deg-3s", "step"}
-    train_seeds = set(tr.seeds)
+    assert set(held) == {"seeds", "inertia-outside", "com-gravity", "circle-30deg-3s", "step", "offset"}
+    sets = training_sets()
+    assert list(sets) == ["train", "train-offset"] and sets["train"].describe() == tr.describe()
+    off = sets["train-offset"]
+    assert len(off) == 4 and off.initial_offset_deg == (10.0, -10.0, 10.0) and off.reference == tr.reference
+    assert held["offset"].initial_offset_deg != off.initial_offset_deg
+    assert max(abs(v) for v in held["offset"].initial_offset_deg) > max(abs(v) for v in off.initial_offset_deg)
+    train_seeds = set(tr.seeds) | set(off.seeds)
+    assert not set(tr.seeds) & set(off.seeds)
+    assert not {p.Ia for p in off.params} & ({p.Ia for p in tr.params} | {p.Ia for s in held.values()
+                                                                           for p in s.params})
     for s in held.values():
         assert not train_seeds & set(s.seeds), s.name
         assert np.allclose(s.noise_power, tr.noise_power)  # same absolute noise level
@@ -198,3 +207,24 @@ def test_heldout_sets_do_not_overlap_training():
     assert held["circle-30deg-3s"].reference == ("circle", 30.0, 3.0) and held["step"].reference[0] == "step"
     train_ia = {p.Ia for p in tr.params}
     assert not train_ia & {p.Ia for p in held["seeds"].params}
+
+
+def test_tuning_on_several_sets_pools_their_scenarios():
+    """tune() on {train, train-offset}: the objective of the best gains is the objective of the pooled metrics,
+    computed here from one evaluate() per set (independent of the merged batch), and an offset set really
+    starts off the reference (its error is larger)."""
+    from spherectl.tuning import evaluate_pooled
+
+    sets = training_sets(2, T=1.0, t_start=0.5, n_offset=1)
+    r = tune("smc-bl", train=sets, budget=12, seed=0)
+    parts = [evaluate("smc-bl", [r.gains], s) for s in sets.values()]
+    pooled = {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]}
+    assert TrackingObjective()(pooled)[0] == pytest.approx(r.objective, rel=1e-12)
+    got = evaluate_pooled("smc-bl", [r.gains], sets)
+    np.testing.assert_array_equal(got["e_rms_total"], pooled["e_rms_total"])
+    # the offset scenario starts 10 deg off on every axis (|e(0)| = 17.3 deg), the others on the reference
+    import dataclasses
+
+    whole = {k: dataclasses.replace(s, t_start=0.0) for k, s in sets.items()}
+    e0 = [evaluate("smc-bl", [r.gains], s)["e_max_total"][0] for s in whole.values()]
+    assert np.all(e0[0] < np.radians(1.0)) and np.all(e0[1] >= np.radians(np.sqrt(3) * 10.0) * (1 - 1e-9))

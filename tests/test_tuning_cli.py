@@ -10,7 +10,7 @@ def test_tune_twice_gives_the_same_file(tmp_path, capsys):
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for out in (a, b):
         assert main(["tune", "--preset", "ctc", "--budget", "10", "--seed", "3", "--provisional",
-                     "--train-scenarios", "2", "--horizon", "1", "--out", str(out)]) == 0
+                     "--train-scenarios", "2", "--offset-scenarios", "1", "--horizon", "1", "--out", str(out)]) == 0
     assert a.read_text() == b.read_text()
     doc = json.loads(a.read_text())
     assert doc["provenance"]["budget"] == 10 and doc["provenance"]["seed"] == 3
@@ -18,7 +18,9 @@ def test_tune_twice_gives_the_same_file(tmp_path, capsys):
     e = doc["presets"]["ctc"]
     assert set(e["gains"]) == {"omega", "zeta"} and e["status"] == "provisional"
     assert e["provenance"]["n_evaluations"] <= 10
-    assert e["provenance"]["train"]["n"] == 2 and e["provenance"]["train"]["T"] == 1.0
+    tr = e["provenance"]["train"]
+    assert tr["train"]["n"] == 2 and tr["train"]["T"] == 1.0
+    assert tr["train-offset"]["n"] == 1 and tr["train-offset"]["initial_offset_deg"] == [10.0, -10.0, 10.0]
     assert "objective" in capsys.readouterr().out
 
 
@@ -27,6 +29,7 @@ def test_tune_twice_gives_the_same_file(tmp_path, capsys):
     (["tune", "--seed", "-1"], "seed"),
     (["tune", "--preset", "nope", "--budget", "10"], "unknown preset"),
     (["tune", "--horizon", "0"], "horizon"),
+    (["tune", "--offset-scenarios", "-1"], "offset-scenarios"),
 ])
 def test_usage_errors(argv, msg, capsys):
     with pytest.raises(SystemExit) as exc:

@@ -9,11 +9,12 @@
 """
 from .compare import compare, comparison_markdown, heldout_verdicts, pareto_figure
 from .objective import DEFAULT_TV_WEIGHT, PENALTY, ITAEObjective, TrackingObjective
-from .scenarios import ScenarioSet, build_loop, evaluate, evaluate_sets, heldout_sets, training_set
+from .scenarios import (ScenarioSet, build_loop, evaluate, evaluate_pooled, evaluate_sets, heldout_sets, training_set,
+                        training_sets)
 from .space import PRESET_BOUNDS, Bound, search_space
 from .tune import TuneResult, minimise, population_plan, tune, tune_presets, write_gains
 
 __all__ = ["tune", "TuneResult", "minimise", "population_plan", "tune_presets", "write_gains",
-           "ScenarioSet", "training_set", "heldout_sets", "evaluate", "evaluate_sets", "build_loop",
+           "ScenarioSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets", "evaluate_pooled", "build_loop",
            "TrackingObjective", "ITAEObjective", "DEFAULT_TV_WEIGHT", "PENALTY",
            "PRESET_BOUNDS", "Bound", "search_space", "compare", "comparison_markdown", "heldout_verdicts", "pareto_figure"]

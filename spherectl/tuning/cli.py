@@ -49,6 +49,8 @@ def add_tune_command(subparsers):
     t.add_argument("--scheduler", default=None, help="Dask scheduler address to run the batches on")
     t.add_argument("--train-scenarios", type=_int_at_least(1, "train-scenarios"), default=8,
                    help="training scenarios (default 8; fewer only for quick checks)")
+    t.add_argument("--offset-scenarios", type=_int_at_least(0, "offset-scenarios"), default=4,
+                   help="training scenarios that start 10 deg off the reference (default 4; 0: none)")
     t.add_argument("--horizon", type=float, default=8.0,
                    help="training horizon in s (default 8; metrics from min(2, horizon/2) s)")
     t.set_defaults(handler=run_tune)
@@ -58,7 +60,7 @@ def add_tune_command(subparsers):
 def run_tune(args, parser):
     """Handler of ``spherectl tune`` (returns the exit status)."""
     from ..controllers import DEFAULT_GAINS
-    from .scenarios import training_set
+    from .scenarios import training_sets
     from .space import PRESET_BOUNDS
     from .tune import tune_presets, write_gains
 
@@ -74,7 +76,8 @@ def run_tune(args, parser):
             parser.error(f"--preset: no default search bounds for {missing} (see spherectl.tuning.PRESET_BOUNDS)")
     if not args.horizon > 0:
         parser.error(f"--horizon must be > 0, got {args.horizon}")
-    train = training_set(args.train_scenarios, T=args.horizon, t_start=min(2.0, args.horizon / 2))
+    train = training_sets(args.train_scenarios, T=args.horizon, t_start=min(2.0, args.horizon / 2),
+                          n_offset=args.offset_scenarios)
     client = None
     if args.scheduler:
         from distributed import Client

@@ -22,15 +22,9 @@ import numpy as np
 
 from ..sim.studies import Table
 from .objective import TrackingObjective
-from .scenarios import evaluate_sets, heldout_sets, training_set
+from .scenarios import as_sets, evaluate_sets, heldout_sets, pool_metrics, training_sets
 
 __all__ = ["compare", "pareto_figure", "heldout_verdicts", "comparison_markdown"]
-
-
-def _pool(parts):
-    """Concatenate per-set metric dicts along the scenario axis."""
-    keys = set.intersection(*(set(p) for p in parts))
-    return {k: np.concatenate([p[k] for p in parts], axis=1) for k in keys}
 
 
 def _summary(metrics, objective):
@@ -53,8 +47,9 @@ def compare(gains=None, presets=None, *, train=None, heldout=None, objective=Non
     presets : sequence of str, optional
         Presets to compare (default: those in ``gains``).
     train, heldout
-        Training :class:`ScenarioSet` and ``{name: ScenarioSet}`` held-out sets
-        (defaults :func:`training_set`, :func:`heldout_sets`).
+        Training :class:`ScenarioSet` (or ``{name: ScenarioSet}``, pooled) and
+        ``{name: ScenarioSet}`` held-out sets (defaults :func:`training_sets`,
+        :func:`heldout_sets`).
     objective : TrackingObjective, optional
     client : distributed.Client, optional
 
@@ -76,20 +71,21 @@ def compare(gains=None, presets=None, *, train=None, heldout=None, objective=Non
     missing = [p for p in presets if p not in gains]
     if missing:
         raise ValueError(f"no tuned gains for preset(s) {missing}; have {sorted(gains)}")
-    train = training_set() if train is None else train
+    train = as_sets(training_sets() if train is None else train)
     heldout = heldout_sets() if heldout is None else dict(heldout)
+    clash = set(train) & set(heldout)
+    if clash:
+        raise ValueError(f"training and held-out sets must have different names, both have {sorted(clash)}")
     objective = TrackingObjective() if objective is None else objective
     cols = {k: [] for k in ("preset", "variant", "status", "gains")}
     num = {}
     for p in presets:
         variants = [("default", dict(HAND_GAINS[p])), ("tuned", {**HAND_GAINS[p], **gains[p]})]
         cands = [g for _, g in variants]
-        if "train" in heldout:
-            raise ValueError("heldout must not have a set named 'train'")
-        got = evaluate_sets(p, cands, {"train": train, **heldout}, client=client, hf=True)
-        per = {"train": got.pop("train")}
-        held = got
-        per["heldout"] = _pool(list(held.values()))
+        got = evaluate_sets(p, cands, {**train, **heldout}, client=client, hf=True)
+        per = {"train": pool_metrics(got[k] for k in train)}
+        held = {k: got[k] for k in heldout}
+        per["heldout"] = pool_metrics(held.values())
         for i, (v, g) in enumerate(variants):
             cols["preset"].append(p)
             cols["variant"].append(v)

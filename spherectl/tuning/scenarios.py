@@ -16,13 +16,16 @@ Defaults (``dt = 1 ms``, the controllers' model is
   10 ms), the same absolute level in every set;
 * :func:`training_set`: the 20 deg / 4 s circle, 8 scenarios of 8 s, plant
   inertias ``Ia, Ip`` drawn uniformly within +-30 % of nominal, noise seeds
-  ``1000..1007``; metrics from ``t = 2 s``;
+  ``1000..1007``; metrics from ``t = 2 s``; :func:`training_sets` (the
+  tuner's default) adds ``"train-offset"``: 4 scenarios starting 10 deg off the
+  reference on every axis, so tuned gains must also bring a large error in;
 * :func:`heldout_sets`: ``"seeds"`` (8 other inertia draws within +-30 % and
   seeds ``2000..``), ``"inertia-outside"`` (inertias x 0.5, 0.6, 1.4, 1.6:
   outside the training range), ``"com-gravity"`` (centre of mass 0.05,
   0.1 mm off centre, so gravity acts and the nominal model ignores it),
-  ``"circle-30deg-3s"`` (another circle) and ``"step"`` (a smoothed 15 deg
-  step on every axis at 1 s).
+  ``"circle-30deg-3s"`` (another circle), ``"step"`` (a smoothed 15 deg
+  step on every axis at 1 s) and ``"offset"`` (the circle from another, larger
+  initial error, (-15, 15, 8) deg).
 """
 from __future__ import annotations
 
@@ -40,7 +43,8 @@ from ..sim.batch import take_scenarios
 from ..sim.stack import stack_loops
 from ..sim.studies import run_study
 
-__all__ = ["ScenarioSet", "training_set", "heldout_sets", "evaluate", "evaluate_sets", "build_loop", "reference_block",
+__all__ = ["ScenarioSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets",
+           "evaluate_pooled", "pool_metrics", "as_sets", "TRAIN_OFFSET_DEG", "HELDOUT_OFFSET_DEG", "build_loop", "reference_block",
            "NOISE_FRACTION", "NOISE_SAMPLE_TIME"]
 
 NOISE_FRACTION = 0.4
@@ -134,6 +138,57 @@ def training_set(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True):
                        tuple(range(1000, 1000 + n)), _noise_power() if noise else None, T=T, t_start=t_start)
 
 
+#: Initial orientation error (deg) of the training set ``"train-offset"`` and of the held-out set ``"offset"``.
+TRAIN_OFFSET_DEG = (10.0, -10.0, 10.0)
+HELDOUT_OFFSET_DEG = (-15.0, 15.0, 8.0)
+
+
+def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_offset=4):
+    """The default training sets, ``{"train": training_set(...), "train-offset": ...}``.
+
+    ``"train-offset"``: ``n_offset`` scenarios of the same circle that start
+    :data:`TRAIN_OFFSET_DEG` off the reference (other inertia draws within
+    ``rel`` and noise seeds ``1100..``), so tuned gains must also bring a
+    large error in within ``t_start``, not only hold a run that starts on the
+    reference. Both sets count equally per scenario (their metrics are pooled).
+
+    Examples
+    --------
+    >>> sets = training_sets(2, T=1.0, t_start=0.5, n_offset=1)
+    >>> {k: (len(v), v.initial_offset_deg) for k, v in sets.items()}
+    {'train': (2, (0.0, 0.0, 0.0)), 'train-offset': (1, (10.0, -10.0, 10.0))}
+    """
+    base = training_set(n, T=T, t_start=t_start, rel=rel, seed=seed, noise=noise)
+    if not n_offset:
+        return {"train": base}
+    off = ScenarioSet("train-offset", base.reference, _inertia_draws(n_offset, rel, seed + 1000),
+                      tuple(range(1100, 1100 + n_offset)), base.noise_power, T=T, t_start=t_start,
+                      initial_offset_deg=TRAIN_OFFSET_DEG)
+    return {"train": base, "train-offset": off}
+
+
+def as_sets(train):
+    """A :class:`ScenarioSet` or a ``{name: ScenarioSet}`` as a non-empty dict (``TypeError`` otherwise)."""
+    if isinstance(train, ScenarioSet):
+        return {train.name: train}
+    if isinstance(train, dict) and train and all(isinstance(v, ScenarioSet) for v in train.values()):
+        return dict(train)
+    raise TypeError("train must be a spherectl.tuning.ScenarioSet or a non-empty dict of them, got "
+                    f"{type(train).__name__}")
+
+
+def pool_metrics(parts):
+    """Concatenate per-set metric dicts (:func:`evaluate`) along the scenario axis."""
+    parts = list(parts)
+    keys = set.intersection(*(set(p) for p in parts))
+    return {k: np.concatenate([p[k] for p in parts], axis=1) for k in keys}
+
+
+def evaluate_pooled(preset, candidates, sets, **kw):
+    """:func:`evaluate_sets` on ``sets`` (one set or a dict), the metrics of all sets pooled."""
+    return pool_metrics(evaluate_sets(preset, candidates, as_sets(sets), **kw).values())
+
+
 def heldout_sets(*, T=8.0):
     """The held-out sets (see the module docstring), ``{name: ScenarioSet}``."""
     nom = MotorParams.default()
@@ -150,6 +205,8 @@ def heldout_sets(*, T=8.0):
                                        tuple(range(5000, 5004)), power, T=T),
         "step": ScenarioSet("step", ("step", 15.0, 1.0, 0.5), _inertia_draws(4, 0.3, 44), tuple(range(6000, 6004)),
                             power, T=T),
+        "offset": ScenarioSet("offset", ("circle", 20.0, 4.0), _inertia_draws(4, 0.3, 55), tuple(range(7000, 7004)),
+                              power, T=T, initial_offset_deg=HELDOUT_OFFSET_DEG),
     }
 
 

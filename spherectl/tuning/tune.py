@@ -22,7 +22,7 @@ import numpy as np
 
 from ..sim.studies import Table
 from .objective import TrackingObjective
-from .scenarios import ScenarioSet, evaluate, training_set
+from .scenarios import as_sets, evaluate_pooled, training_sets
 from .space import search_space
 
 __all__ = ["tune", "TuneResult", "minimise", "population_plan", "tune_presets", "write_gains"]
@@ -106,6 +106,13 @@ def minimise(fun, bounds, *, budget=1000, seed=0, callback=None):
                                   polish=False, vectorized=True, updating="deferred", **kw)
 
 
+def _describe_sets(sets):
+    """Provenance of the training sets: one set's description, or ``{name: description}``."""
+    if len(sets) == 1:
+        return next(iter(sets.values())).describe()
+    return {k: v.describe() for k, v in sets.items()}
+
+
 @dataclasses.dataclass
 class TuneResult:
     """Result of :func:`tune`.
@@ -120,8 +127,8 @@ class TuneResult:
     history : Table
         One row per evaluated candidate: ``generation``, ``candidate``, every
         searched gain, ``objective``, ``rms_deg``, ``tv``, ``n_failed``.
-    train : ScenarioSet
-        The scenarios the gains were tuned on.
+    train : dict
+        ``{name: ScenarioSet}``: the scenarios the gains were tuned on.
     space : dict
         ``{gain: Bound}`` searched.
     budget, seed : int
@@ -134,7 +141,7 @@ class TuneResult:
     gains: dict
     objective: float
     history: Table
-    train: ScenarioSet
+    train: dict
     space: dict
     budget: int
     seed: int
@@ -160,7 +167,7 @@ class TuneResult:
 
         return {"preset": self.preset, "budget": self.budget, "seed": self.seed,
                 "n_evaluations": self.n_evaluations, "objective": self.objective_description,
-                "objective_value": self.objective, "version": __version__, "train": self.train.describe(),
+                "objective_value": self.objective, "version": __version__, "train": _describe_sets(self.train),
                 "at_bound": self.at_bound(),
                 "bounds": {k: [b.lo, b.hi, "log" if b.log else "lin"] for k, b in self.space.items()}}
 
@@ -191,10 +198,11 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     ----------
     preset : str
         A preset of :func:`spherectl.controller`.
-    train : ScenarioSet, optional
-        Training scenarios (default :func:`~spherectl.tuning.training_set`: 8
-        scenarios of 8 s of the 20 deg / 4 s circle, inertias within +-30 %,
-        40 % noise with different seeds).
+    train : ScenarioSet or dict of ScenarioSet, optional
+        Training scenarios, pooled (default :func:`~spherectl.tuning.training_sets`:
+        8 scenarios of 8 s of the 20 deg / 4 s circle, inertias within +-30 %,
+        40 % noise with different seeds, and 4 more that start 10 deg off the
+        reference).
     objective : callable, optional
         ``objective(metrics) -> (n_candidates,)`` (see
         :mod:`spherectl.tuning.objective`); default
@@ -226,9 +234,7 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     (['K', 'lam', 'phi'], True, True)
     """
     space = search_space(preset, bounds)
-    train = training_set() if train is None else train
-    if not isinstance(train, ScenarioSet):
-        raise TypeError(f"train must be a spherectl.tuning.ScenarioSet, got {type(train).__name__}")
+    train = as_sets(training_sets() if train is None else train)
     objective = TrackingObjective() if objective is None else objective
     if not callable(objective):
         raise TypeError(f"objective must be callable as objective(metrics), got {type(objective).__name__}")
@@ -247,7 +253,7 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     def fun(X):
         X = np.atleast_2d(X)
         cands = [gains_of(X[:, s]) for s in range(X.shape[1])]
-        metrics = evaluate(preset, cands, train, client=client)
+        metrics = evaluate_pooled(preset, cands, train, client=client)
         j = np.asarray(objective(metrics), float)
         if j.shape != (len(cands),) or not np.all(np.isfinite(j)):
             raise ValueError(f"objective must return {len(cands)} finite values, got shape {j.shape}: "

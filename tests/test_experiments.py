@@ -132,7 +132,10 @@ def test_reproduce_and_run_tasks_refuse_bad_arguments(tmp_path):
     assert run_tasks([Task("a", abs, (-1,)), Task("b", abs, (-2,))], jobs=2) == {"a": 1, "b": 2}
 
 
-def test_on_surface_lambda_sweep_follows_the_ideal_sliding_time():
+def test_on_surface_lambda_sweep_follows_the_ideal_sliding_time(hand_gains):
+    """Started on the surface, a sliding controller converges in the ideal time ln(10)/lambda (within 12 %)
+    up to lambda = 20. Checked with the hand-set gains: with the tuned ones `proposed-adaptive` reaches the
+    band 16 % sooner than pure sliding at lambda = 20 (a faster, not a slower, run)."""
     from spherectl.analysis import signal
     from spherectl.experiments import convergence_evidence, lambda_limits, lambda_scenarios
 

@@ -1,0 +1,46 @@
+"""Adversarial review of this round's changes (reproduce tasks, merged scenario sets, numeric-gain batching,
+pooled claim 4, the stack probe's absolute floor): each test pins a bug found in review."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+import spherectl as sc
+from spherectl.blocks import Kernel, make_block
+from spherectl.sim.stack import stack_loops
+
+DT = 1e-3
+
+
+@dataclasses.dataclass(frozen=True)
+class _TwoGains(Kernel):
+    """``tau = (g u0, h u1, h u2)``, with a broadcasting bug in ``h``: every row uses the first row's ``h``."""
+
+    g: float
+    h: float
+
+    def output(self, t, x, u):
+        u = np.asarray(u, float)
+        g = np.reshape(np.asarray(self.g, float), (-1,))
+        h_first = np.reshape(np.asarray(self.h, float), (-1,))[0]  # the bug
+        return np.concatenate([(g * u[..., 0])[..., None], h_first * u[..., 1:]], axis=-1)
+
+
+def _gain_loop(g, h):
+    act = make_block(_TwoGains(g, h), inputs=["tau_cmd"], outputs=["tau"], name="actuator", dt=DT)
+    return sc.closed_loop(sc.spherical_motor(dt=DT), sc.references.circle(0.3, 4.0, dt=DT),
+                          sc.controller("smc-bl", dt=DT), actuator=act)
+
+
+def test_stack_probe_floor_is_per_output_not_global():
+    """The probe's absolute floor was rtol x the largest output of the whole block (every row, every channel):
+    one large channel (here g = 1e14 in row 0) lifted the floor to ~30 for every other channel and row, so a
+    field that does not broadcast at all (rows 1, 2 get row 0's h: 100 % wrong) passed the probe and the batch
+    would have run silently wrong. The probe before this round (atol=0) refused it. Truth: row i of the batch
+    must be loop i's own kernel output (h_i u, not h_0 u)."""
+    loops = [_gain_loop(g, h) for g, h in ((1e14, 1.0), (1.0, 2.0), (1.0, 3.0))]
+    with pytest.raises(ValueError, match=r"does not batch the field\(s\) \['g', 'h'\]"):
+        stack_loops(loops)
+    # the same bug without the large channel is refused (the probe sees it)
+    with pytest.raises(ValueError, match="does not batch"):
+        stack_loops([_gain_loop(1.0, h) for h in (1.0, 2.0, 3.0)])

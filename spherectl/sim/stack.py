@@ -217,11 +217,12 @@ def _check_batched(loops, scen, rtol=1e-12):
                     yb = np.asarray(getattr(kb, what)(0.3, x, u), float)
                     rows = [np.asarray(getattr(lp.syslist[j].kernel, what)(0.3, x[i:i + 1], u[i:i + 1]), float)
                             for i, lp in enumerate(loops)]
-                # absolute floor at rtol x the block's output scale: an exact centroid that should be 0
-                # comes out as +-1e-19 in a different summation order (batch vs one row); a field that
-                # does not broadcast gives differences of the order of the outputs themselves
-                scale = max((float(np.max(np.abs(r), initial=0.0)) for r in rows if np.all(np.isfinite(r))),
-                            default=0.0)
+                # absolute floor at rtol x each output channel's scale over the rows: an exact centroid
+                # that should be 0 comes out as +-1e-19 in a different summation order (batch vs one row);
+                # a field that does not broadcast gives differences of the order of that channel itself
+                # (a floor from the block's largest channel would let one large channel hide the others)
+                ref = np.concatenate(rows)
+                scale = np.max(np.where(np.isfinite(ref), np.abs(ref), 0.0), axis=0)
                 ok = yb.shape[0] == n and all(np.allclose(yb[i:i + 1], r, rtol=rtol, atol=rtol * scale,
                                                           equal_nan=True) for i, r in enumerate(rows))
             except (ValueError, IndexError) as exc:

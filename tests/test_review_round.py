@@ -44,3 +44,43 @@ def test_stack_probe_floor_is_per_output_not_global():
     # the same bug without the large channel is refused (the probe sees it)
     with pytest.raises(ValueError, match="does not batch"):
         stack_loops([_gain_loop(1.0, h) for h in (1.0, 2.0, 3.0)])
+
+
+def test_scenario_set_offset_must_have_three_entries():
+    """ScenarioSet took any initial_offset_deg: (5.0,) broadcast silently to 5 deg on *every* axis in x0.motor
+    (evaluate / evaluate_sets ran a different experiment than the one described), 5.0 failed later with
+    "'float' object is not iterable". Scenario refuses both; ScenarioSet must too, naming the argument."""
+    from spherectl.tuning import training_set
+
+    base = training_set(1, T=0.2, t_start=0.1, noise=False)
+    for bad in ((5.0,), (1.0, 2.0), (1.0, 2.0, 3.0, 4.0), 5.0):
+        with pytest.raises((ValueError, TypeError), match="initial_offset_deg"):
+            dataclasses.replace(base, initial_offset_deg=bad)
+    with pytest.raises(ValueError, match="initial_offset_deg"):
+        dataclasses.replace(base, initial_offset_deg=(1.0, float("nan"), 0.0))
+    ok = dataclasses.replace(base, initial_offset_deg=np.array([1, -2, 3]))
+    assert ok.initial_offset_deg == (1.0, -2.0, 3.0) and hash(ok.initial_offset_deg)
+
+
+def test_paper_lyapunov_names_a_failed_run():
+    """A failed run (response None, e.g. one of the 8 pooled claim-4 runs diverged) crashed with
+    "AttributeError: 'NoneType' object has no attribute 'state_labels'"; it must be a ValueError naming the run
+    and its status."""
+    from spherectl.experiments import lyapunov_scenario, paper_lyapunov
+    from spherectl.experiments.scenario import _failed
+
+    s = lyapunov_scenario(T=0.2)
+    bad = _failed(s, "diverged at t = 0.1 s")
+    with pytest.raises(ValueError, match=r"lyapunov/proposed-adaptive/proof.*diverged"):
+        paper_lyapunov(bad)
+    with pytest.raises(ValueError, match=r"fit run.*diverged"):
+        paper_lyapunov(bad, [bad])
+
+
+def test_run_tasks_accepts_numpy_integer_jobs():
+    """jobs=np.int64(2) (e.g. from a config array) was refused with "jobs must be a positive int, got 2"."""
+    from spherectl.experiments.reproduce_tasks import Task, run_tasks
+
+    assert run_tasks([Task("a", abs, (-1,)), Task("b", abs, (-2,))], jobs=np.int64(1)) == {"a": 1, "b": 2}
+    with pytest.raises(ValueError, match="jobs must be a positive int"):
+        run_tasks([Task("a", abs, (1,))], jobs=np.int64(0))

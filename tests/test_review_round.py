@@ -73,8 +73,12 @@ def test_paper_lyapunov_names_a_failed_run():
     bad = _failed(s, "diverged at t = 0.1 s")
     with pytest.raises(ValueError, match=r"lyapunov/proposed-adaptive/proof.*diverged"):
         paper_lyapunov(bad)
-    with pytest.raises(ValueError, match=r"fit run.*diverged"):
-        paper_lyapunov(bad, [bad])
+    from spherectl.experiments import run
+
+    good = run(s)
+    assert good.response is not None
+    with pytest.raises(ValueError, match=r"fit run 'lyapunov/proposed-adaptive/proof'.*diverged"):
+        paper_lyapunov(good, [bad])
 
 
 def test_run_tasks_accepts_numpy_integer_jobs():

@@ -163,6 +163,11 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
                                             else [fit_result])
     if not runs or not fits:
         raise ValueError("paper_lyapunov needs at least one run and one fit run")
+    for what, group in (("run", runs), ("fit run", fits)):
+        for r in group:
+            if getattr(r, "response", None) is None:
+                raise ValueError(f"paper_lyapunov: {what} {r.scenario.name!r} has no response "
+                                 f"({r.metrics.get('status', 'not kept')}); it needs finished runs with responses")
     trs = [_trajectory(r) for r in runs]
     fts = trs if fit_result is None else [_trajectory(f) for f in fits]
     theta_star = fit_theta_star(np.concatenate([f["zeta"] for f in fts]), np.concatenate([f["f_r"] for f in fts]))

@@ -1,6 +1,7 @@
 """``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
 from __future__ import annotations
 
+import numbers
 import time
 from pathlib import Path
 
@@ -86,8 +87,9 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         raise ValueError(f"tuned must be 'auto', True or False, got {tuned!r}")
     if jobs == "auto":
         jobs = rt.default_jobs()
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
         raise ValueError(f"jobs must be a positive int or 'auto', got {jobs!r}")
+    jobs = int(jobs)
     if tuned == "auto":
         from .._backend import use_numba
 

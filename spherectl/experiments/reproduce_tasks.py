@@ -13,8 +13,11 @@ Every task is deterministic, so the numbers do not depend on ``jobs``.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import os
 from pathlib import Path
+
+import numpy as np
 
 __all__ = ["Task", "run_tasks", "default_jobs"]
 
@@ -63,8 +66,9 @@ def run_tasks(tasks, jobs=1, *, done=None):
     {'a': (3, 1), 'b': 32}
     """
     tasks = list(tasks)
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
         raise ValueError(f"jobs must be a positive int, got {jobs!r}")
+    jobs = int(jobs)
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError(f"task keys must be unique, got {keys}")

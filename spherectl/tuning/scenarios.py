@@ -30,6 +30,7 @@ import dataclasses
 
 import numpy as np
 
+from .._validation import as_float_array
 from ..controllers import controller as make_controller
 from ..controllers import torque_saturation
 from ..loops import closed_loop
@@ -88,6 +89,10 @@ class ScenarioSet:
             raise ValueError(f"reference kind must be 'circle' or 'step', got {self.reference[0]!r}")
         if not 0 <= self.t_start < self.T:
             raise ValueError(f"t_start must be in [0, T), got {self.t_start} for T={self.T}")
+        off = as_float_array(self.initial_offset_deg, "initial_offset_deg")
+        if off.shape != (3,):
+            raise ValueError(f"initial_offset_deg must have 3 entries (deg, one per axis), got shape {off.shape}")
+        object.__setattr__(self, "initial_offset_deg", tuple(float(v) for v in off))
 
     def __len__(self):
         return len(self.params)

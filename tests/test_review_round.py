@@ -88,3 +88,31 @@ def test_run_tasks_accepts_numpy_integer_jobs():
     assert run_tasks([Task("a", abs, (-1,)), Task("b", abs, (-2,))], jobs=np.int64(1)) == {"a": 1, "b": 2}
     with pytest.raises(ValueError, match="jobs must be a positive int"):
         run_tasks([Task("a", abs, (1,))], jobs=np.int64(0))
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_reproduce_says_when_an_explicit_tuned_is_dropped_by_quick(tmp_path, monkeypatch):
+    """reproduce(quick=True, tuned=True) (CLI: --quick --tuned) dropped the tuned comparison without a word.
+    The task list is captured (nothing runs) and the log must say why no tuned task is in it."""
+    from spherectl.experiments import reproduce
+    from spherectl.experiments import reproduce_tasks as rt
+
+    seen = {}
+
+    def capture(tasks, jobs=1, *, done=None):
+        seen["keys"] = [t.key for t in tasks]
+        raise _Stop
+
+    monkeypatch.setattr(rt, "run_tasks", capture)
+    logs = []
+    with pytest.raises(_Stop):
+        reproduce(tmp_path, quick=True, tuned=True, log=logs.append)
+    assert not any(k.startswith("tuned/") for k in seen["keys"])
+    assert any("tuned" in m and "quick" in m for m in logs), logs
+    logs.clear()
+    with pytest.raises(_Stop):  # not asked for: no message
+        reproduce(tmp_path, quick=True, tuned=False, log=logs.append)
+    assert not any("tuned" in m for m in logs)

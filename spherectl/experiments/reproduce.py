@@ -98,6 +98,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
             log("tuned comparison skipped: it needs the compiled loop step (pip install spherectl[fast]) to take "
                 "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (about a minute more on 2 cores)")
     run_tuned = bool(tuned) and not quick
+    if tuned is True and quick:
+        log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)

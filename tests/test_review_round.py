@@ -116,3 +116,13 @@ def test_reproduce_says_when_an_explicit_tuned_is_dropped_by_quick(tmp_path, mon
     with pytest.raises(_Stop):  # not asked for: no message
         reproduce(tmp_path, quick=True, tuned=False, log=logs.append)
     assert not any("tuned" in m for m in logs)
+
+
+def test_evaluate_sets_refuses_a_list_of_sets_by_name():
+    """evaluate_sets(preset, cands, [set_a, set_b]) failed with "'ScenarioSet' object is not iterable" (from
+    dict()); the error must name the argument and the expected {name: ScenarioSet} mapping."""
+    from spherectl.tuning import evaluate_sets, training_set
+
+    a = training_set(1, T=0.2, t_start=0.1, noise=False)
+    with pytest.raises(TypeError, match=r"sets must be a dict \{name: ScenarioSet\}"):
+        evaluate_sets("smc-bl", [{}], [a])

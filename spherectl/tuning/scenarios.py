@@ -247,6 +247,8 @@ def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=
     candidates = list(candidates)
     if not candidates:
         raise ValueError("candidates must hold at least one gain dict")
+    if not hasattr(sets, "items"):
+        raise TypeError(f"sets must be a dict {{name: ScenarioSet}}, got {type(sets).__name__}")
     sets = dict(sets)
     groups = {}
     for name, sset in sets.items():

@@ -126,3 +126,62 @@ def test_evaluate_sets_refuses_a_list_of_sets_by_name():
     a = training_set(1, T=0.2, t_start=0.1, noise=False)
     with pytest.raises(TypeError, match=r"sets must be a dict \{name: ScenarioSet\}"):
         evaluate_sets("smc-bl", [{}], [a])
+
+
+class _LazyPool:
+    """Stand-in for ProcessPoolExecutor with its shutdown semantics: the first submitted task runs at once, the
+    rest stay queued; ``shutdown(wait=True)`` runs every queued task unless ``cancel_futures=True``."""
+
+    ran = []
+
+    def __init__(self, max_workers=None, mp_context=None, initializer=None, initargs=()):
+        self.queued = []
+
+    def submit(self, fn, *args):
+        from concurrent.futures import Future
+
+        f = Future()
+        if not self.queued and not _LazyPool.ran:
+            _LazyPool.ran.append(fn)
+            try:
+                f.set_result(fn(*args))
+            except Exception as exc:  # noqa: BLE001 - the future carries it, as in a real pool
+                f.set_exception(exc)
+        else:
+            self.queued.append((f, fn, args))
+        return f
+
+    def shutdown(self, wait=True, *, cancel_futures=False):
+        for f, fn, args in self.queued:
+            if cancel_futures and f.cancel():
+                continue
+            if f.set_running_or_notify_cancel():
+                _LazyPool.ran.append(fn)
+                f.set_result(fn(*args))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.shutdown(wait=True)
+        return False
+
+
+def _fail(x):
+    raise KeyError(x)
+
+
+def test_run_tasks_does_not_run_the_queue_after_a_failure(monkeypatch):
+    """When a task fails in a worker, run_tasks left the pool with ``shutdown(wait=True)``, which runs every
+    task still queued before the error reaches the caller (a failing table task in reproduce waited for the
+    whole reproduction). Tasks not yet started must be cancelled and the task's own exception raised."""
+    import concurrent.futures
+
+    from spherectl.experiments.reproduce_tasks import Task, run_tasks
+
+    _LazyPool.ran = []
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", _LazyPool)
+    tasks = [Task("boom", _fail, ("x",), cost=9.0)] + [Task(f"m{i}", abs, (-i,)) for i in range(4)]
+    with pytest.raises(KeyError, match="x"):
+        run_tasks(tasks, jobs=2)
+    assert _LazyPool.ran == [_fail]

@@ -91,12 +91,16 @@ def run_tasks(tasks, jobs=1, *, done=None):
                                  initializer=_init_worker, initargs=(get_backend(),)) as pool:
             futs = {pool.submit(t.fn, *t.args): t.key for t in sorted(tasks, key=lambda t: -t.cost)}
             pending = set(futs)
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    out[futs[f]] = f.result()
-                    if done:
-                        done(futs[f], out[futs[f]])
+            try:
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        out[futs[f]] = f.result()
+                        if done:
+                            done(futs[f], out[futs[f]])
+            except BaseException:  # a task failed (or an interrupt): drop the tasks not yet started
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     finally:
         for v, old in saved.items():
             if old is None:

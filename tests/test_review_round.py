@@ -185,3 +185,15 @@ def test_run_tasks_does_not_run_the_queue_after_a_failure(monkeypatch):
     with pytest.raises(KeyError, match="x"):
         run_tasks(tasks, jobs=2)
     assert _LazyPool.ran == [_fail]
+
+
+def test_paper_lyapunov_refuses_what_is_not_a_result():
+    """A generator of results (or any other object) gave an AttributeError deep inside; it must be a TypeError
+    naming what is accepted."""
+    from spherectl.experiments import lyapunov_scenario, paper_lyapunov
+    from spherectl.experiments.scenario import _failed
+
+    bad = _failed(lyapunov_scenario(T=0.2), "diverged")
+    for what in (iter([bad]), 3.0):
+        with pytest.raises(TypeError, match="ScenarioResult"):
+            paper_lyapunov(what)

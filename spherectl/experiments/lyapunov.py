@@ -163,9 +163,14 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
                                             else [fit_result])
     if not runs or not fits:
         raise ValueError("paper_lyapunov needs at least one run and one fit run")
+    from .scenario import ScenarioResult
+
     for what, group in (("run", runs), ("fit run", fits)):
         for r in group:
-            if getattr(r, "response", None) is None:
+            if not isinstance(r, ScenarioResult):
+                raise TypeError(f"paper_lyapunov: each {what} must be a ScenarioResult (pass one or a list of them), "
+                                f"got {type(r).__name__}")
+            if r.response is None:
                 raise ValueError(f"paper_lyapunov: {what} {r.scenario.name!r} has no response "
                                  f"({r.metrics.get('status', 'not kept')}); it needs finished runs with responses")
     trs = [_trajectory(r) for r in runs]

@@ -13,8 +13,11 @@ Every task is deterministic, so the numbers do not depend on ``jobs``.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import os
 from pathlib import Path
+
+import numpy as np
 
 __all__ = ["Task", "run_tasks", "default_jobs"]
 
@@ -63,8 +66,9 @@ def run_tasks(tasks, jobs=1, *, done=None):
     {'a': (3, 1), 'b': 32}
     """
     tasks = list(tasks)
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
         raise ValueError(f"jobs must be a positive int, got {jobs!r}")
+    jobs = int(jobs)
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError(f"task keys must be unique, got {keys}")
@@ -87,12 +91,16 @@ def run_tasks(tasks, jobs=1, *, done=None):
                                  initializer=_init_worker, initargs=(get_backend(),)) as pool:
             futs = {pool.submit(t.fn, *t.args): t.key for t in sorted(tasks, key=lambda t: -t.cost)}
             pending = set(futs)
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    out[futs[f]] = f.result()
-                    if done:
-                        done(futs[f], out[futs[f]])
+            try:
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        out[futs[f]] = f.result()
+                        if done:
+                            done(futs[f], out[futs[f]])
+            except BaseException:  # a task failed (or an interrupt): drop the tasks not yet started
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
     finally:
         for v, old in saved.items():
             if old is None:

@@ -197,3 +197,17 @@ def test_paper_lyapunov_refuses_what_is_not_a_result():
     for what in (iter([bad]), 3.0):
         with pytest.raises(TypeError, match="ScenarioResult"):
             paper_lyapunov(what)
+
+
+def test_run_tasks_falls_back_to_this_process_without_a_pool(monkeypatch):
+    """No working semaphores (``ProcessPoolExecutor`` raises at construction): the tasks run here, with a warning."""
+    import concurrent.futures
+
+    from spherectl.experiments.reproduce_tasks import Task, run_tasks
+
+    def broken(*a, **k):
+        raise NotImplementedError("no working semaphores")
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", broken)
+    with pytest.warns(RuntimeWarning, match="no process pool on this system"):
+        assert run_tasks([Task("a", abs, (-1,)), Task("b", abs, (-2,))], jobs=2) == {"a": 1, "b": 2}

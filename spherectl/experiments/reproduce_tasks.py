@@ -48,6 +48,31 @@ def _init_worker(backend):
     set_backend(backend)
 
 
+def _pool(workers):
+    """A ``spawn`` process pool, or None (with a warning) where this system cannot make one.
+
+    ``ProcessPoolExecutor`` needs working semaphores (``/dev/shm``) and a process that may have children (not
+    a daemonic one); without them the tasks run in this process instead.
+    """
+    import multiprocessing as mp
+    import warnings
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .._backend import get_backend
+
+    if mp.current_process().daemon:
+        warnings.warn("run_tasks: a daemonic process cannot start workers; running the tasks here (jobs=1)",
+                      RuntimeWarning, stacklevel=3)
+        return None
+    try:
+        return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                                   initializer=_init_worker, initargs=(get_backend(),))
+    except (OSError, NotImplementedError, ImportError) as exc:
+        warnings.warn(f"run_tasks: no process pool on this system ({type(exc).__name__}: {exc}); running the "
+                      "tasks here (jobs=1)", RuntimeWarning, stacklevel=3)
+        return None
+
+
 def run_tasks(tasks, jobs=1, *, done=None):
     """Run ``tasks``; returns ``{task.key: result}``.
 
@@ -56,7 +81,8 @@ def run_tasks(tasks, jobs=1, *, done=None):
     tasks : sequence of Task
     jobs : int
         1: in this process, in the given order; more: a pool of that many
-        processes, the most expensive tasks first.
+        processes, the most expensive tasks first (in this process, with a
+        ``RuntimeWarning``, where the system cannot make a process pool).
     done : callable, optional
         ``done(key, result)`` as each task finishes (in the parent process).
 
@@ -73,22 +99,19 @@ def run_tasks(tasks, jobs=1, *, done=None):
     if len(set(keys)) != len(keys):
         raise ValueError(f"task keys must be unique, got {keys}")
     out = {}
-    if jobs == 1 or len(tasks) <= 1:
+    pool = None if jobs == 1 or len(tasks) <= 1 else _pool(min(jobs, len(tasks)))
+    if pool is None:
         for t in tasks:
             out[t.key] = t.fn(*t.args)
             if done:
                 done(t.key, out[t.key])
         return out
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
-    from .._backend import get_backend
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     saved = {v: os.environ.get(v) for v in _THREAD_VARS}
     os.environ.update(dict.fromkeys(_THREAD_VARS, "1"))  # inherited by the spawned workers only
     try:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn"),
-                                 initializer=_init_worker, initargs=(get_backend(),)) as pool:
+        with pool:
             futs = {pool.submit(t.fn, *t.args): t.key for t in sorted(tasks, key=lambda t: -t.cost)}
             pending = set(futs)
             try:

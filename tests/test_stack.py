@@ -98,3 +98,19 @@ def test_lambda_sweep_of_the_exact_fis_stacks_on_every_backend(backend):
             alone = sc.run_batch(lp, 0.2, n=1, hf=False)
             np.testing.assert_allclose(res.metrics["e_rms_total"][i], alone.metrics["e_rms_total"][0],
                                        rtol=1e-9, atol=0)
+
+
+def test_probe_tolerates_a_channel_that_is_zero_in_every_row():
+    """Hand-set vs tuned `proposed` (k_d and k_u differ): at the probe's random inputs one FIS channel is an
+    exact 0 in *both* rows, computed as +-1e-19 in one summation order and 3e-19 in the other. A floor from
+    that channel's own scale (1e-19) refused this valid batch on NumPy, so the tuned comparison failed there."""
+    from spherectl._backend import backend as use
+    from spherectl.controllers.presets import HAND_GAINS
+    from spherectl.data import load_tuned_gains
+
+    g = {**HAND_GAINS["proposed"], **load_tuned_gains()["presets"]["proposed"]["gains"]}
+    loops = [loop("proposed", **HAND_GAINS["proposed"]), loop("proposed", **g)]
+    for name in ("numpy", "auto"):
+        with use(name):
+            base, scen = stack_loops(loops)
+            assert {"equivalent.k_d", "equivalent.k_u"} <= set(scen)

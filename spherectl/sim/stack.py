@@ -192,6 +192,11 @@ def stack_loops(loops):
     return loops[0], scen
 
 
+#: Share of a block's largest output below which the batch probe's absolute floor does not go (see
+#: :func:`_check_batched`).
+FLOOR_SHARE = 1e-4
+
+
 def _check_batched(loops, scen, rtol=1e-12):
     """Probe every kernel with stacked fields: row ``i`` of the batched kernel must compute what loop ``i``'s
     own kernel computes (outputs and updates at random small states and inputs). A kernel that does not
@@ -217,12 +222,15 @@ def _check_batched(loops, scen, rtol=1e-12):
                     yb = np.asarray(getattr(kb, what)(0.3, x, u), float)
                     rows = [np.asarray(getattr(lp.syslist[j].kernel, what)(0.3, x[i:i + 1], u[i:i + 1]), float)
                             for i, lp in enumerate(loops)]
-                # absolute floor at rtol x each output channel's scale over the rows: an exact centroid
-                # that should be 0 comes out as +-1e-19 in a different summation order (batch vs one row);
-                # a field that does not broadcast gives differences of the order of that channel itself
-                # (a floor from the block's largest channel would let one large channel hide the others)
+                # absolute floor: rtol x each output channel's scale over the rows, but at least
+                # rtol x FLOOR_SHARE of the block's largest output. An exact centroid that should be 0 comes
+                # out as +-1e-19 in another summation order (batch vs one row), and a channel can be ~0 in
+                # every row (then its own scale is that noise); a field that does not broadcast gives
+                # differences of the order of the channel itself, which the floor cannot hide unless the
+                # block's outputs span more than 1 / FLOOR_SHARE
                 ref = np.concatenate(rows)
-                scale = np.max(np.where(np.isfinite(ref), np.abs(ref), 0.0), axis=0)
+                mag = np.where(np.isfinite(ref), np.abs(ref), 0.0)
+                scale = np.maximum(np.max(mag, axis=0), FLOOR_SHARE * np.max(mag, initial=0.0))
                 ok = yb.shape[0] == n and all(np.allclose(yb[i:i + 1], r, rtol=rtol, atol=rtol * scale,
                                                           equal_nan=True) for i, r in enumerate(rows))
             except (ValueError, IndexError) as exc:

@@ -67,7 +67,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     tuned : {"auto", True, False}
         Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
         ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it more than doubles the run time (48 runs of 8 s per preset), so it is then skipped with a
+        NumPy engine it about triples the run time (60 runs of 8 s per preset), so it is then skipped with a
         message and a report note (pass ``True`` to run it).
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
@@ -194,7 +194,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         files += save_figure(pareto_figure(cmp), str(out / "pareto_heldout"))
         tuned_md = _tuned_section(cmp, comparison_markdown(cmp))
     elif not quick:
-        tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it about doubles the run time): "
+        tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it would about triple the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
     report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
     (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))

@@ -67,7 +67,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     tuned : {"auto", True, False}
         Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
         ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it about triples the run time (60 runs of 8 s per preset), so it is then skipped with a
+        NumPy engine it about triples the run time (76 runs of 8 s per preset), so it is then skipped with a
         message and a report note (pass ``True`` to run it).
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything

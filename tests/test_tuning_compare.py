@@ -79,13 +79,19 @@ def test_markdown(table):
 
 def test_merged_sets_equal_one_batch_per_set():
     """evaluate_sets stacks the circle sets (different radius and period) into one batch: same numbers, bit
-    for bit, as one evaluate() per set; the step set (another reference kind) runs in its own batch."""
-    from spherectl.tuning import evaluate, evaluate_sets
+    for bit, as one evaluate() per set, and so does a set that starts off the reference (its rows get their
+    own initial state); the step set (another reference kind) runs in its own batch."""
+    import dataclasses
 
-    sets = {"train": TRAIN, **HELD}
+    from spherectl.tuning import evaluate, evaluate_sets
+    from spherectl.tuning.scenarios import _merge_key
+
+    off = dataclasses.replace(TRAIN, name="off", seeds=(91,), initial_offset_deg=(6.0, -6.0, 3.0))
+    sets = {"train": TRAIN, **HELD, "off": off}
+    assert _merge_key(off) == _merge_key(TRAIN)  # a set starting off the reference joins the circle batch
     cands = [{}, {"k1": 0.02}]
     merged = evaluate_sets("sta", cands, sets)
-    assert list(merged) == ["train", "circle", "step"]
+    assert list(merged) == ["train", "circle", "step", "off"]
     for name, s in sets.items():
         alone = evaluate("sta", cands, s)
         assert set(alone) == set(merged[name])

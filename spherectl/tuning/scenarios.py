@@ -226,19 +226,19 @@ def build_loop(preset, gains, sset):
                        actuator=torque_saturation(np.inf, dt=dt))
 
 
-def _x0_motor(sset, n):
-    """``x0.motor`` with the plant offset from the reference at t = 0 (None when there is no offset)."""
-    if not any(sset.initial_offset_deg):
-        return None
+def _x0_motor(sset):
+    """``x0.motor`` of every scenario of ``sset``, ``(len(sset), 6)``: the reference's state at t = 0, the
+    orientation offset by ``initial_offset_deg`` (what the engine starts from without an offset)."""
     y0 = reference_block(sset.reference, sset.dt).kernel.evaluate(np.array([0.0]))[0]
-    x = np.r_[y0[0:3] + np.radians(sset.initial_offset_deg), y0[3:6]]
-    return np.tile(x, (n, 1))
+    q0 = y0[0:3] + np.radians(sset.initial_offset_deg) if any(sset.initial_offset_deg) else y0[0:3]
+    return np.tile(np.r_[q0, y0[3:6]], (len(sset), 1))
 
 
 def _merge_key(sset):
-    """What scenario sets must share to run as one batch (the reference's kind may not differ, its numbers may)."""
+    """What scenario sets must share to run as one batch (the reference's kind may not differ, its numbers
+    and the initial offset may: every row gets its own ``x0.motor``)."""
     power = None if sset.noise_power is None else tuple(np.atleast_1d(np.asarray(sset.noise_power, float)))
-    return (sset.reference[0], power, sset.T, sset.t_start, sset.dt, tuple(sset.initial_offset_deg))
+    return (sset.reference[0], power, sset.T, sset.t_start, sset.dt)
 
 
 def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False):
@@ -271,10 +271,12 @@ def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=
     """:func:`evaluate` on several scenario sets, merging the sets that can share one batch.
 
     Sets with the same kind of reference, the same noise power, horizon,
-    metric window, sample time and initial offset run as one batch: every
-    candidate's loop is built once per set (so each set keeps its own
-    reference numbers, e.g. another circle) and all of them are stacked
-    (:func:`~spherectl.sim.stack.stack_loops`). Rows are independent in the
+    metric window and sample time run as one batch: every candidate's loop
+    is built once per set (so each set keeps its own reference numbers, e.g.
+    another circle) and all of them are stacked
+    (:func:`~spherectl.sim.stack.stack_loops`); when a set starts off the
+    reference, every row gets its own initial plant state (the others the
+    reference's state at t = 0). Rows are independent in the
     batch engine, so the numbers equal those of one :func:`evaluate` call
     per set.
 
@@ -323,15 +325,10 @@ def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
     P, G = len(candidates), len(named_sets)
     first = named_sets[0][1]
     loop, cscen = stack_loops([build_loop(preset, g, sset) for g in candidates for _, sset in named_sets])
-    rows_loop, params, seeds, x0s = [], [], [], []
-    for c in range(P):
-        for k, (_, sset) in enumerate(named_sets):
-            rows_loop += [c * G + k] * len(sset)
-            if c == 0:
-                params += list(sset.params)
-                seeds += list(sset.seeds)
-                x0 = _x0_motor(sset, len(sset))
-                x0s.append(x0)
+    sets = [sset for _, sset in named_sets]
+    params = [p for sset in sets for p in sset.params]
+    seeds = [v for sset in sets for v in sset.seeds]
+    rows_loop = [c * G + k for c in range(P) for k, sset in enumerate(sets) for _ in range(len(sset))]
     S = len(params)
     scen = take_scenarios(cscen, np.asarray(rows_loop)) if cscen else {}
     rows_s = np.tile(np.arange(S), P)
@@ -339,8 +336,8 @@ def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
     scen["motor.params"] = ParamBatch(*(np.asarray(f)[rows_s] for f in pb))
     if first.noise_power is not None:
         scen["disturbance.seed"] = np.asarray(seeds, np.uint64)[rows_s]
-    if x0s[0] is not None:
-        scen["x0.motor"] = np.concatenate(x0s)[rows_s]
+    if any(any(sset.initial_offset_deg) for sset in sets):
+        scen["x0.motor"] = np.concatenate([_x0_motor(sset) for sset in sets])[rows_s]
     n = P * S
     if chunk_size is None:
         if client is None:

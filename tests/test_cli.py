@@ -197,3 +197,17 @@ def test_plot_path_printed_is_the_path_written(tmp_path, capsys):
     assert main(["simulate", "--controller", "pid", "--T", "0.2", "--plot", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
     assert out.read_text().lstrip().startswith("<?xml") and list(tmp_path.iterdir()) == [out]
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "two", "1.5"])
+def test_reproduce_jobs_must_be_a_positive_integer_or_auto(value, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--quick", "--jobs", value, "--out", "/tmp/never-written"])
+    assert exc.value.code == 2
+    assert f"--jobs: must be a positive integer or 'auto', got '{value}'" in capsys.readouterr().err
+
+
+def test_reproduce_tuned_and_no_tuned_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--tuned", "--no-tuned"])
+    assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err

@@ -1,7 +1,6 @@
 """``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
 from __future__ import annotations
 
-import numbers
 import time
 from pathlib import Path
 
@@ -85,11 +84,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
     if tuned not in ("auto", True, False):
         raise ValueError(f"tuned must be 'auto', True or False, got {tuned!r}")
-    if jobs == "auto":
-        jobs = rt.default_jobs()
-    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
-        raise ValueError(f"jobs must be a positive int or 'auto', got {jobs!r}")
-    jobs = int(jobs)
+    jobs = rt.check_jobs(jobs)
     if tuned == "auto":
         from .._backend import use_numba
 

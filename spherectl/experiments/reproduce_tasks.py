@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Task", "run_tasks", "default_jobs"]
+__all__ = ["Task", "run_tasks", "default_jobs", "check_jobs"]
 
 _THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -40,6 +40,15 @@ def default_jobs():
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not on Linux
         return max(1, os.cpu_count() or 1)
+
+
+def check_jobs(jobs):
+    """``jobs`` as a positive int: an integer ``>= 1`` (NumPy integers included) or ``"auto"`` (:func:`default_jobs`)."""
+    if isinstance(jobs, str) and jobs == "auto":
+        return default_jobs()
+    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
+        raise ValueError(f"jobs must be a positive int or 'auto', got {jobs!r}")
+    return int(jobs)
 
 
 def _init_worker(backend):
@@ -79,8 +88,8 @@ def run_tasks(tasks, jobs=1, *, done=None):
     Parameters
     ----------
     tasks : sequence of Task
-    jobs : int
-        1: in this process, in the given order; more: a pool of that many
+    jobs : int or "auto"
+        1: in this process, in the given order; more (``"auto"``: one per CPU): a pool of that many
         processes, the most expensive tasks first (in this process, with a
         ``RuntimeWarning``, where the system cannot make a process pool).
     done : callable, optional
@@ -92,9 +101,7 @@ def run_tasks(tasks, jobs=1, *, done=None):
     {'a': (3, 1), 'b': 32}
     """
     tasks = list(tasks)
-    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, numbers.Integral) or jobs < 1:
-        raise ValueError(f"jobs must be a positive int, got {jobs!r}")
-    jobs = int(jobs)
+    jobs = check_jobs(jobs)
     keys = [t.key for t in tasks]
     if len(set(keys)) != len(keys):
         raise ValueError(f"task keys must be unique, got {keys}")

@@ -25,7 +25,7 @@ from .signals import references
 import sys as _sys
 
 _sys.modules[__name__ + ".references"] = references  # so that `import spherectl.references` works too
-from .controllers import Controller, controller, PRESETS
+from .controllers import Controller, controller, PRESETS, Envelope, EnvelopeWarning
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops
 from . import tuning
@@ -36,7 +36,7 @@ __version__ = "0.1.0"
 __all__ = [
     "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
     "sim", "references",
-    "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "check_loop", "simulate",
+    "Controller", "controller", "PRESETS", "Envelope", "EnvelopeWarning", "closed_loop", "replace_block", "check_loop", "simulate",
     "run_batch", "run_study", "monte_carlo", "sweep", "Table", "set_backend", "stack_loops", "tuning", "tune",
     "TuneResult",
     "MotorParams", "spherical_motor", "linearize_plant",

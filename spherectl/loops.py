@@ -196,6 +196,13 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
         (``q``, ``qdot``, ``qd``, ``e``, ``edot``, ``S``, ``tau_cmd``,
         ``tau``, ...).
 
+    Warns
+    -----
+    EnvelopeWarning
+        When the reference leaves the design envelope of a
+        :class:`~spherectl.Controller` (:meth:`Envelope.check_reference
+        <spherectl.Envelope.check_reference>` says by how much).
+
     Raises
     ------
     ValueError
@@ -214,6 +221,9 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
     True
     """
     blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator)
+    env = getattr(controller, "envelope", None)
+    if env is not None and hasattr(getattr(reference, "kernel", None), "evaluate"):
+        env.warn_if_outside(reference, what=f"reference of this {controller.name!r} loop")  # EnvelopeWarning
     return _wire(blocks, name, dt)
 
 

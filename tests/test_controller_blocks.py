@@ -148,8 +148,9 @@ def test_block_factory_defaults_equal_preset_defaults():
 
     for f in (sliding_surface, model_equivalent, fuzzy_equivalent):
         assert inspect.signature(f).parameters["lam"].default == DEFAULT_GAINS["smc"]["lam"]
-    for name in ("proposed", "proposed-adaptive"):
-        assert inspect.signature(fuzzy_equivalent).parameters["e_max"].default == DEFAULT_GAINS[name]["e_max"]
+    for name in ("proposed", "proposed-adaptive", "proposed-sta"):
+        assert DEFAULT_GAINS[name]["e_max"] is None  # from the envelope
+        assert inspect.signature(fuzzy_equivalent).parameters["e_max"].default == sc.Envelope.default().e_max[0]
     for name, g in DEFAULT_GAINS.items():
         assert g["lam"] == DEFAULT_GAINS["smc"]["lam"], name
 

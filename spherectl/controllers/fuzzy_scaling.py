@@ -27,8 +27,7 @@ from .._validation import as_vec3, check_positive
 
 __all__ = ["FuzzyScaling", "fuzzy_scaling", "reference_torque_bound", "fis_ranges", "DESIGN_REFERENCE", "FUZZY_E_MAX"]
 
-#: Default tracking-error envelope (rad) of the fuzzy compensators (presets and block factories).
-FUZZY_E_MAX = 0.0005
+from .envelope import FUZZY_E_MAX  # noqa: E402  (the default tracking-error envelope, rad; defined with Envelope)
 
 #: The reference the presets are scaled for: shaft-tip circle of 20 deg radius, period 4 s (the paper's scenario).
 DESIGN_REFERENCE = {"radius_deg": 20.0, "period": 4.0}
@@ -56,7 +55,7 @@ class FuzzyScaling:
     e_max, edot_max, tau_max : ndarray, shape (3,)
         The envelope (rad, rad/s, N m) mapped to the universe edges.
     source : str
-        Where ``tau_max`` came from (``"reference"`` or ``"user"``).
+        Where ``tau_max`` came from (``"envelope"``, ``"reference"`` or ``"user"``).
     """
 
     k_e: np.ndarray
@@ -138,7 +137,7 @@ def reference_torque_bound(reference=None, params=None, *, margin=1.0, per_axis=
 
 
 def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, reference=None, params=None,
-                  margin=1.0):
+                  margin=1.0, envelope=None):
     """Scaling gains of a fuzzy compensator from its design envelope.
 
     Parameters
@@ -154,10 +153,14 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
     lam : float or array_like of 3, optional
         Surface slope, needed when ``edot_max`` is not given.
     tau_max : float or array_like of 3, optional
-        Output bound (N m). Default: :func:`reference_torque_bound` of
-        ``reference`` under the nominal ``params`` times ``margin``.
+        Output bound (N m). Default: ``margin`` times the needed-torque bound
+        of ``envelope`` (:meth:`spherectl.Envelope.tau_max`) when one is
+        given, else :func:`reference_torque_bound` of ``reference`` under the
+        nominal ``params`` times ``margin``.
     reference, params, margin
         See :func:`reference_torque_bound`.
+    envelope : Envelope, optional
+        The design envelope (motion and plant box) the output edge is read from.
 
     Returns
     -------
@@ -181,7 +184,9 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
             raise ValueError("give edot_max or lam (edot_max defaults to lam * e_max)")
         edot_max = as_vec3(lam, "lam", positive=True) * e_max
     edot_max = as_vec3(edot_max, "edot_max", positive=True)
-    if tau_max is None:
+    if tau_max is None and envelope is not None:
+        tau_max, source = envelope.tau_max(margin), "envelope"
+    elif tau_max is None:
         tau_max, source = reference_torque_bound(reference, params, margin=margin), "reference"
     else:
         tau_max, source = as_vec3(tau_max, "tau_max", positive=True), "user"

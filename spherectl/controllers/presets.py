@@ -11,13 +11,20 @@ with its defaults in :data:`DEFAULT_GAINS`; add a preset with
 (``K``, ``Kv``, ``law``, ``phi``, ...); the old names ``Ks`` and ``switch`` of
 the ``proposed`` preset still work with a DeprecationWarning.
 
-Default gains are for :meth:`spherectl.MotorParams.default` (a rotor of about
-1.6e-3 kg m^2) tracking the 20 deg / 4 s circle at 1 kHz. The fuzzy presets
-scale their FIS with :func:`~spherectl.controllers.fuzzy_scaling`: input
-envelope ``e_max`` (rad) with ``edot_max = lam * e_max`` unless given, output
-``tau_max`` = ``tau_margin`` (2) times the peak nominal inverse-dynamics torque
-along that circle (``tau_max=None``) unless a bound is given, so that the FIS
-supplies the torque the task needs without saturating.
+Every design number that is not a tuned gain comes from the controller's
+design envelope (:class:`~spherectl.Envelope`, ``controller(name,
+envelope=...)``, default :meth:`Envelope.default() <spherectl.Envelope.default>`):
+the fuzzy presets scale their FIS with
+:func:`~spherectl.controllers.fuzzy_scaling`: input envelope ``e_max`` (rad,
+the envelope's unless the gain is given) with ``edot_max = lam * e_max``
+unless given, output edge ``tau_max`` = ``tau_margin`` times the envelope's
+needed-torque bound (:meth:`Envelope.torque_bound`, the worst case over its
+motion and plant boxes) unless a bound is given; ``proposed-adaptive``'s
+projection bounds are ``theta_bound`` times that edge (equivalent) and, for
+the switching part, the envelope's model-error bound
+(:meth:`Envelope.uncertainty_bound`) unless ``theta_bounds`` is given.
+Default gains are the tuned ones (:mod:`spherectl.data`) for
+:meth:`spherectl.MotorParams.default` at 1 kHz.
 """
 from __future__ import annotations
 
@@ -30,7 +37,8 @@ from .adaptive_fuzzy import adaptive_fuzzy_equivalent
 from .._validation import as_vec3, check_positive
 from .common import DEFAULT_LAM
 from .fuzzy_equivalent import fuzzy_equivalent
-from .fuzzy_scaling import FUZZY_E_MAX, fuzzy_scaling
+from .envelope import Envelope
+from .fuzzy_scaling import fuzzy_scaling
 from .junctions import torque_sum
 from .model_based import computed_torque, model_equivalent
 from .pid import pid
@@ -47,12 +55,12 @@ DEFAULT_GAINS = {
     "smc": {"lam": DEFAULT_LAM, "K": 0.004},
     "smc-bl": {"lam": DEFAULT_LAM, "K": 0.004, "phi": 0.05},
     "proposed": {"lam": DEFAULT_LAM, "K": 0.0001, "Kv": 0.02, "law": "sign", "phi": 0.05, "tau_f": 0.1,
-                 "e_max": FUZZY_E_MAX, "edot_max": None, "tau_max": None, "tau_margin": 2.0, "fis": None, "fis_edot": "measured",
+                 "e_max": None, "edot_max": None, "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured",
                  "switch_edot": "filtered"},
     "proposed-adaptive": {"lam": DEFAULT_LAM, "gamma": 16.0, "theta_bound": 3.0, "leakage": 0.0, "dead_zone": 0.0,
                           "K0": 0.0002, "phi0": 0.05, "gamma_s": 0.2, "n_mf": 7, "S_max": 0.05, "Kv": 0.2,
-                          "theta_bounds": (-0.01, 0.01), "tau_f": 0.1, "e_max": FUZZY_E_MAX, "edot_max": None,
-                          "tau_max": None, "tau_margin": 2.0, "fis": None, "fis_edot": "measured", "switch_edot": "measured"},
+                          "theta_bounds": None, "tau_f": 0.1, "e_max": None, "edot_max": None,
+                          "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured", "switch_edot": "measured"},
     "pid": {"lam": DEFAULT_LAM, "kp": 0.6, "ki": 2.0, "kd": 0.04, "tf": 0.005, "u_max": float("inf")},
     "ctc": {"lam": DEFAULT_LAM, "omega": 20.0, "zeta": 1.0},
 }
@@ -97,9 +105,26 @@ def _error_blocks(g, dt):
     return blocks
 
 
+_PAPER_FIS = []
+
+
+def _fis(g):
+    """The preset's FIS: the gain ``fis``, or the paper's Table 1 (built once and shared: it is immutable)."""
+    if g["fis"] is not None:
+        return g["fis"]
+    if not _PAPER_FIS:
+        from ..fuzzy import paper_fis
+
+        _PAPER_FIS.append(paper_fis())
+    return _PAPER_FIS[0]
+
+
 def _scaling(g, nominal):
-    return fuzzy_scaling(g["fis"], e_max=g["e_max"], edot_max=g["edot_max"], lam=g["lam"], tau_max=g["tau_max"],
-                         params=nominal, margin=check_positive(g["tau_margin"], "tau_margin"))
+    """The FIS scalings of a fuzzy preset from its envelope (``g["envelope"]``) and gains."""
+    env = g["envelope"]
+    e_max = env.e_max if g["e_max"] is None else g["e_max"]
+    return fuzzy_scaling(_fis(g), e_max=e_max, edot_max=g["edot_max"], lam=g["lam"], tau_max=g["tau_max"],
+                         envelope=env, margin=check_positive(g["tau_margin"], "tau_margin"))
 
 
 def _proposed(g, nominal, dt):
@@ -111,7 +136,7 @@ def _proposed(g, nominal, dt):
     ``S_f = edot_f + lam e`` with ``edot_f = s/(tau_f s + 1) e`` (eq. (36); ``switch_edot="measured"`` uses S).
     """
     sc = _scaling(g, nominal)
-    eq = fuzzy_equivalent(g["fis"], scaling=sc, edot=_edot_signal(g, "fis_edot"), dt=dt)
+    eq = fuzzy_equivalent(_fis(g), scaling=sc, edot=_edot_signal(g, "fis_edot"), dt=dt)
     sw_in = "S_f" if _edot_signal(g, "switch_edot") == "edot_f" else "S"
     sw = modified_pd_switching(g["K"], g["Kv"], law=g["law"], phi=g["phi"], input=sw_in, dt=dt)
     return [*_error_blocks(g, dt), eq, sw, torque_sum(dt=dt)]
@@ -127,12 +152,16 @@ def _proposed_adaptive(g, nominal, dt):
     uses the measured ``S = (qd_dot - qdot) + lam e``, the surface the Lyapunov proof (43)-(58) assumes.
     """
     sc = _scaling(g, nominal)
-    eq = adaptive_fuzzy_equivalent(g["fis"], scaling=sc, gamma=g["gamma"], theta_bound=g["theta_bound"],
+    eq = adaptive_fuzzy_equivalent(_fis(g), scaling=sc, gamma=g["gamma"], theta_bound=g["theta_bound"],
                                    leakage=g["leakage"], dead_zone=g["dead_zone"], edot=_edot_signal(g, "fis_edot"),
                                    dt=dt)
     sw_in = "S_f" if _edot_signal(g, "switch_edot") == "edot_f" else "S"
+    tb = g["theta_bounds"]
+    if tb is None:  # the switching part covers the model error the envelope allows
+        d = float(g["envelope"].uncertainty_bound().max())
+        tb = (-d, d)
     sw = adaptive_switching(g["K0"], g["phi0"], n_mf=g["n_mf"], S_max=g["S_max"], gamma=as_vec3(g["gamma_s"], "gamma_s", nonnegative=True), Kv=g["Kv"],
-                            theta_bounds=g["theta_bounds"], input=sw_in, dt=dt)
+                            theta_bounds=tb, input=sw_in, dt=dt)
     return [*_error_blocks(g, dt), eq, sw, torque_sum(dt=dt)]
 
 
@@ -156,7 +185,7 @@ def _sta(g, nominal, dt):
 def _proposed_sta(g, nominal, dt):
     """The fuzzy equivalent of ``proposed`` (Table-1 FIS on ``e`` and the measured ``edot``, scaled by
     :func:`fuzzy_scaling`) + super-twisting on the measured ``S`` (+ ``Kv S``)."""
-    eq = fuzzy_equivalent(g["fis"], scaling=_scaling(g, nominal), edot=_edot_signal(g, "fis_edot"), dt=dt)
+    eq = fuzzy_equivalent(_fis(g), scaling=_scaling(g, nominal), edot=_edot_signal(g, "fis_edot"), dt=dt)
     sw = super_twisting(g["k1"], g["k2"], Kv=g["Kv"], dt=dt)
     return [*_error_blocks({**g, "switch_edot": "measured"}, dt), eq, sw, torque_sum(dt=dt)]
 
@@ -218,12 +247,16 @@ class Controller:
         The gains the preset was built with.
     dt : float
         Common sample time (0: continuous).
+    envelope : Envelope or None
+        The design envelope it was built for (:func:`spherectl.closed_loop`
+        warns when the loop's reference leaves it).
     """
 
     name: str
     blocks: tuple
     gains: dict = dataclasses.field(default_factory=dict)
     dt: float = 0.0
+    envelope: object = None
 
     def __post_init__(self):
         names = [b.name for b in self.blocks]
@@ -285,7 +318,7 @@ def _resolve_gains(name, gains):
     return {**DEFAULT_GAINS[name], **gains}
 
 
-def controller(name, nominal_params=None, *, dt=0, **gains):
+def controller(name, nominal_params=None, *, dt=0, envelope=None, **gains):
     """Build a named controller preset.
 
     Parameters
@@ -307,6 +340,12 @@ def controller(name, nominal_params=None, *, dt=0, **gains):
         the fuzzy presets' output scaling; default :meth:`MotorParams.default`.
     dt : float
         Sample time of every block (0: continuous).
+    envelope : Envelope, optional
+        The design envelope (motion and plant uncertainty) the preset is built
+        for; default :meth:`Envelope.default() <spherectl.Envelope.default>` of
+        ``nominal_params``. The fuzzy presets read their FIS scalings, output
+        edge and projection bounds from it, and :func:`spherectl.closed_loop`
+        warns when the reference leaves it.
     **gains
         Overrides of :data:`DEFAULT_GAINS` ``[name]``; unknown keys are refused.
 
@@ -324,4 +363,10 @@ def controller(name, nominal_params=None, *, dt=0, **gains):
     if name not in DEFAULT_GAINS:
         raise ValueError(f"unknown controller preset {name!r}; choose one of {list(PRESETS)}")
     g = _resolve_gains(name, gains)
-    return Controller(name, tuple(BUILDERS[name](g, nominal_params, dt)), g, float(dt))
+    if envelope is None:
+        envelope = Envelope.default(nominal_params)
+    elif not isinstance(envelope, Envelope):
+        raise TypeError(f"envelope must be a spherectl.Envelope (Envelope.from_reference/from_limits/default), "
+                        f"got {type(envelope).__name__}")
+    blocks = BUILDERS[name]({**g, "envelope": envelope}, nominal_params, dt)
+    return Controller(name, tuple(blocks), g, float(dt), envelope)

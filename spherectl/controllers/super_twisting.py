@@ -33,7 +33,6 @@ import numpy as np
 
 from .._validation import as_vec3, check_positive
 from .common import DEFAULT_LAM
-from .fuzzy_scaling import FUZZY_E_MAX
 from ..blocks import Kernel, make_block
 
 __all__ = ["super_twisting", "SuperTwistingKernel", "sta_gains", "STA_DEFAULT_GAINS"]
@@ -118,6 +117,6 @@ def sta_gains(L, inertia=1.0):
 #: Default gains of the super-twisting presets (SI units); see :func:`sta_blocks`.
 STA_DEFAULT_GAINS = {
     "sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.0},
-    "proposed-sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.1, "tau_f": 0.1, "e_max": FUZZY_E_MAX,
-                     "edot_max": None, "tau_max": None, "tau_margin": 2.0, "fis": None, "fis_edot": "measured"},
+    "proposed-sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.1, "tau_f": 0.1, "e_max": None,
+                     "edot_max": None, "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured"},
 }

@@ -47,6 +47,10 @@ def add_tune_command(subparsers):
                    help="mark the result provisional (it will not become the presets' defaults)")
     t.add_argument("--note", default="", help="free text stored in the provenance")
     t.add_argument("--scheduler", default=None, help="Dask scheduler address to run the batches on")
+    t.add_argument("--train", choices=("families", "circle"), default="families",
+                   help="training set: 'families' (default: family_training_sets, 20 scenarios over four reference "
+                        "families and the envelope's plant box) or 'circle' (the paper's circle, training_sets; "
+                        "--train-scenarios, --offset-scenarios and --horizon apply to it)")
     t.add_argument("--train-scenarios", type=_int_at_least(1, "train-scenarios"), default=8,
                    help="training scenarios (default 8; fewer only for quick checks)")
     t.add_argument("--offset-scenarios", type=_int_at_least(0, "offset-scenarios"), default=4,
@@ -76,8 +80,8 @@ def run_tune(args, parser):
             parser.error(f"--preset: no default search bounds for {missing} (see spherectl.tuning.PRESET_BOUNDS)")
     if not args.horizon > 0:
         parser.error(f"--horizon must be > 0, got {args.horizon}")
-    train = training_sets(args.train_scenarios, T=args.horizon, t_start=min(2.0, args.horizon / 2),
-                          n_offset=args.offset_scenarios)
+    train = None if getattr(args, "train", "families") == "families" else training_sets(
+        args.train_scenarios, T=args.horizon, t_start=min(2.0, args.horizon / 2), n_offset=args.offset_scenarios)
     client = None
     if args.scheduler:
         from distributed import Client

@@ -191,3 +191,46 @@ def pareto_figure(table, *, part="heldout", ax=None):
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+def torque_shares_on(preset, gains, sets, *, t_start=None):
+    """The fuzzy (equivalent) part's share of the needed torque, per scenario of every set.
+
+    Each set runs as one batch with full trajectories; the needed torque is
+    the true plant's inverse dynamics along the trajectory it actually moved
+    (:func:`spherectl.experiments.scenario.needed_torque`), and
+    ``share = RMS(tau_eq) / RMS(needed)``, ``mismatch = RMS(tau_eq - needed) /
+    RMS(needed)`` over the metric window (:func:`~spherectl.experiments.scenario.share_of`).
+
+    Returns
+    -------
+    dict
+        ``{set name: {"share": (n,), "mismatch": (n,), "ok": (n,) bool}}``.
+    """
+    from ..experiments.scenario import needed_torque, share_of
+    from ..motor.params import ParamBatch
+    from ..motor import MotorParams
+    from ..sim.batch import run_batch
+    from .scenarios import _stacked_loops, _x0_motor
+
+    out = {}
+    for name, sset in dict(sets).items():
+        loop, scen = _stacked_loops(preset, [dict(gains)], [sset])
+        n = len(sset)
+        pb = MotorParams.stack(list(sset.params))
+        scen = dict(scen)
+        scen["motor.params"] = ParamBatch(*(np.asarray(f) for f in pb))
+        if sset.noise_power is not None:
+            scen["disturbance.seed"] = np.asarray(sset.seeds, np.uint64)
+        if any(sset.initial_offset_deg):
+            scen["x0.motor"] = _x0_motor(sset)
+        res = run_batch(loop, sset.T, scen, keep=True, metrics=False, progress=False)
+        q, qd, teq = res.signal("q"), res.signal("qdot"), res.signal("tau_eq")
+        sh, mm = np.full(n, np.nan), np.full(n, np.nan)
+        for i, p in enumerate(sset.params):
+            if res.status[i] != "ok":
+                continue
+            need = needed_torque(res.time, q[i], qd[i], p)
+            sh[i], mm[i] = share_of(res.time[:-1], teq[i][:-1], need, sset.t_start if t_start is None else t_start)
+        out[name] = {"share": sh, "mismatch": mm, "ok": res.ok.copy()}
+    return out

@@ -15,7 +15,8 @@ import numpy as np
 
 from .._validation import check_nonnegative, check_positive
 
-__all__ = ["TrackingObjective", "ITAEObjective", "DEFAULT_TV_WEIGHT", "PENALTY", "infeasible"]
+__all__ = ["TrackingObjective", "ITAEObjective", "RobustObjective", "DEFAULT_TV_WEIGHT", "PENALTY", "infeasible",
+           "lost_reference", "LOST_RMS_DEG", "LOST_MAX_DEG"]
 
 #: Weight of the torque total variation in the default objective: deg of RMS error per N m/s.
 #: An increase of 1 N m/s in the torque's total-variation rate (summed over the three axes)
@@ -89,3 +90,75 @@ class ITAEObjective:
 
     def describe(self):
         return f"mean over scenarios of ITAE summed over axes; failed run -> {self.penalty}"
+
+
+#: Losing the reference (a run that is then a failure): RMS of ``||e||`` above this (deg) ...
+LOST_RMS_DEG = 1.0
+#: ... or ``max ||e||`` over the metric window above this (deg).
+LOST_MAX_DEG = 2.0
+
+
+def lost_reference(metrics):
+    """``(n_candidates, n_scenarios)`` bool: the run lost the reference (RMS ``||e||`` > 1 deg or
+    ``max ||e||`` > 2 deg over the metric window), or failed."""
+    with np.errstate(invalid="ignore"):
+        rms = np.degrees(np.asarray(metrics["e_rms_total"], float))
+        mx = np.degrees(np.asarray(metrics["e_max_total"], float))
+        lost = ~(rms <= LOST_RMS_DEG) | ~(mx <= LOST_MAX_DEG)
+    return lost | ~np.asarray(metrics["ok"], bool)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustObjective:
+    """``mean_s c_s + cvar_weight * CVaR_alpha(c_s)``, ``c_s = RMS_deg(||e||) + tv_weight * TV rate``.
+
+    ``CVaR_alpha`` is the mean of the worst ``1 - alpha`` of the per-scenario
+    costs (at least one scenario). A candidate that fails or loses the
+    reference (:func:`lost_reference`) in any scenario is infeasible
+    (:data:`PENALTY`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = {"e_rms_total": np.radians([[0.01, 0.03, 0.02, 0.04]]), "e_max_total": np.radians([[0.1] * 4]),
+    ...      "tau_tv": np.zeros((1, 4, 3)), "ok": np.ones((1, 4), bool)}
+    >>> RobustObjective(tv_weight=0.0, alpha=0.75, cvar_weight=1.0)(m).round(6).tolist()   # 0.025 + 0.04
+    [0.065]
+    """
+
+    tv_weight: float = DEFAULT_TV_WEIGHT
+    alpha: float = 0.8
+    cvar_weight: float = 1.0
+    penalty: float = PENALTY
+
+    def __post_init__(self):
+        check_nonnegative(self.tv_weight, "tv_weight")
+        check_nonnegative(self.cvar_weight, "cvar_weight")
+        check_positive(self.penalty, "penalty")
+        if not 0 <= self.alpha < 1:
+            raise ValueError(f"alpha must be in [0, 1), got {self.alpha}")
+
+    def costs(self, metrics):
+        """Per-scenario costs ``(n_candidates, n_scenarios)``."""
+        with np.errstate(invalid="ignore"):
+            return (np.degrees(np.asarray(metrics["e_rms_total"], float))
+                    + self.tv_weight * np.asarray(metrics["tau_tv"], float).sum(axis=-1))
+
+    def terms(self, metrics):
+        """``(rms_deg, tv)`` means over scenarios, as :meth:`TrackingObjective.terms`."""
+        return TrackingObjective(self.tv_weight).terms(metrics)
+
+    def __call__(self, metrics):
+        c = self.costs(metrics)
+        n = c.shape[1]
+        k = max(1, int(np.ceil((1 - self.alpha) * n - 1e-9)))
+        with np.errstate(invalid="ignore"):
+            worst = -np.sort(-np.where(np.isfinite(c), c, np.inf), axis=1)[:, :k].mean(axis=1)
+            j = c.mean(axis=1) + self.cvar_weight * worst
+        bad = infeasible(metrics, ("e_rms_total", "tau_tv")) | lost_reference(metrics).any(axis=1)
+        return np.where(bad | ~np.isfinite(j), self.penalty, j)
+
+    def describe(self):
+        return (f"mean + {self.cvar_weight} x CVaR_{self.alpha} over scenarios of [RMS ||e|| (deg, t >= t_start) + "
+                f"{self.tv_weight} x torque total-variation rate summed over axes (N m/s)]; a failed run or one that "
+                f"loses the reference (RMS > {LOST_RMS_DEG} deg or max > {LOST_MAX_DEG} deg) -> {self.penalty}")

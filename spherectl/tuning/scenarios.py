@@ -60,7 +60,9 @@ class ScenarioSet:
     ----------
     name : str
     reference : tuple
-        ``("circle", radius_deg, period_s)`` or ``("step", amplitude_deg, t0_s, rise_time_s)``.
+        ``("circle", radius_deg, period_s[, spin_deg_per_s])``, ``("step", amplitude_deg, t0_s, rise_time_s)``
+        (``amplitude_deg`` a number or 3 numbers) or ``("sine", amplitudes_deg, frequencies_hz, phases_rad)``
+        (3 numbers each: one sinusoid per axis, e.g. a figure-eight or a Lissajous path).
     params : tuple of MotorParams
         Plant parameters per scenario (the controllers keep the nominal model).
     seeds : tuple of int
@@ -71,6 +73,9 @@ class ScenarioSet:
         Horizon, start of the metric window, sample time (s).
     initial_offset_deg : tuple of 3 floats
         Initial orientation error ``q(0) - q_d(0)`` (deg) of every scenario.
+    family : str
+        Reference family (``"circle"``, ``"figure-eight"``, ...; default: the reference's kind). Training
+        and held-out sets are disjoint by family (:func:`spherectl.tuning.family_heldout_sets`).
     """
 
     name: str
@@ -82,6 +87,7 @@ class ScenarioSet:
     t_start: float = 2.0
     dt: float = 1e-3
     initial_offset_deg: tuple = (0.0, 0.0, 0.0)
+    family: str = ""
 
     def __post_init__(self):
         if len(self.params) != len(self.seeds) or not self.params:
@@ -89,8 +95,10 @@ class ScenarioSet:
                              f"got {len(self.params)} and {len(self.seeds)}")
         if not all(isinstance(p, MotorParams) for p in self.params):
             raise TypeError(f"scenario set {self.name!r}: params must be MotorParams")
-        if self.reference[0] not in ("circle", "step"):
-            raise ValueError(f"reference kind must be 'circle' or 'step', got {self.reference[0]!r}")
+        if self.reference[0] not in ("circle", "step", "sine"):
+            raise ValueError(f"reference kind must be 'circle', 'step' or 'sine', got {self.reference[0]!r}")
+        if not self.family:
+            object.__setattr__(self, "family", str(self.reference[0]))
         if not 0 <= self.t_start < self.T:
             raise ValueError(f"t_start must be in [0, T), got {self.t_start} for T={self.T}")
         off = as_float_array(self.initial_offset_deg, "initial_offset_deg")
@@ -103,21 +111,32 @@ class ScenarioSet:
 
     def describe(self):
         """JSON-friendly summary (for provenance)."""
-        return {"name": self.name, "reference": list(self.reference), "n": len(self), "T": self.T,
+        return {"name": self.name, "family": self.family, "reference": _jsonable(self.reference), "n": len(self), "T": self.T,
                 "t_start": self.t_start, "dt": self.dt, "seeds": [int(s) for s in self.seeds],
                 "Ia": [float(p.Ia) for p in self.params], "Ip": [float(p.Ip) for p in self.params],
                 "com_offset": [float(p.com_offset) for p in self.params],
+                "friction": [[float(v) for v in p.friction] for p in self.params],
                 "noise_power": None if self.noise_power is None else np.asarray(self.noise_power).tolist(),
                 "initial_offset_deg": list(self.initial_offset_deg)}
 
 
+def _jsonable(x):
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in x]
+    return x if isinstance(x, str) else float(x)
+
+
 def reference_block(spec, dt):
     """The reference block of a :class:`ScenarioSet` reference spec."""
-    from ..signals.references import circle, step
+    from ..signals.references import circle, sine, step
 
     if spec[0] == "circle":
-        return circle(np.radians(spec[1]), spec[2], dt=dt)
-    return step(np.radians(spec[1]), t0=spec[2], rise_time=spec[3], dt=dt)
+        spin = np.radians(spec[3]) if len(spec) > 3 else 0.0
+        return circle(np.radians(spec[1]), spec[2], spin_rate=spin, dt=dt)
+    if spec[0] == "sine":
+        return sine(np.radians(np.asarray(spec[1], float)), np.asarray(spec[2], float),
+                    phase=np.asarray(spec[3], float), dt=dt)
+    return step(np.radians(np.asarray(spec[1], float)), t0=spec[2], rise_time=spec[3], dt=dt)
 
 
 def _noise_power():
@@ -320,12 +339,33 @@ def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=
     return {name: out[name] for name in sets}
 
 
+def _stacked_loops(preset, candidates, sets):
+    """``stack_loops`` of the ``P x G`` loops (candidate-major) of ``candidates`` on ``sets``.
+
+    Builds ``P + G`` loops instead of ``P G``: the candidates on the first set,
+    and the first candidate on every set. A kernel field that varies with the
+    candidate and one that varies with the set are taken from the one stack
+    that moves it; when some field moves in both (a candidate's value that
+    depends on the set), all ``P G`` loops are built and stacked, as before.
+    """
+    P, G = len(candidates), len(sets)
+    if P > 1 and G > 1:
+        loop, by_c = stack_loops([build_loop(preset, g, sets[0]) for g in candidates])
+        _, by_s = stack_loops([build_loop(preset, candidates[0], s) for s in sets])
+        if not set(by_c) & set(by_s):
+            out = take_scenarios(by_c, np.repeat(np.arange(P), G)) if by_c else {}
+            if by_s:
+                out.update(take_scenarios(by_s, np.tile(np.arange(G), P)))
+            return loop, out
+    return stack_loops([build_loop(preset, g, sset) for g in candidates for sset in sets])
+
+
 def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
     """One batch: rows ordered by candidate, then set, then scenario."""
     P, G = len(candidates), len(named_sets)
     first = named_sets[0][1]
-    loop, cscen = stack_loops([build_loop(preset, g, sset) for g in candidates for _, sset in named_sets])
     sets = [sset for _, sset in named_sets]
+    loop, cscen = _stacked_loops(preset, candidates, sets)
     params = [p for sset in sets for p in sset.params]
     seeds = [v for sset in sets for v in sset.seeds]
     rows_loop = [c * G + k for c in range(P) for k, sset in enumerate(sets) for _ in range(len(sset))]

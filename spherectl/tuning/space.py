@@ -37,7 +37,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["Bound", "PRESET_BOUNDS", "search_space"]
+__all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,21 +65,75 @@ class Bound:
 
 
 _LAM = Bound(2.0, 200.0, True)
-_LAM_F = Bound(2.0, 60.0, True)
-_KV = Bound(5e-3, 1.0, True)
+_KV = Bound(1e-3, 1.0, True)
+_MARGIN = Bound(1.0, 10.0, True)
 
-#: Default search bounds per preset (see the module docstring).
-PRESET_BOUNDS = {
-    "smc": {"lam": _LAM, "K": Bound(1e-4, 0.05, True)},
-    "smc-bl": {"lam": _LAM, "K": Bound(1e-4, 0.05, True), "phi": Bound(1e-3, 1.0, True)},
-    "proposed": {"lam": _LAM_F, "K": Bound(1e-5, 1e-2, True), "Kv": Bound(1e-3, 1.0, True),
-                 "tau_margin": Bound(0.5, 10.0, True)},
-    "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-5, 1e-2, True), "Kv": _KV, "gamma": Bound(0.1, 1000.0, True)},
-    "pid": {"kp": Bound(0.01, 10.0, True), "ki": Bound(0.01, 100.0, True), "kd": Bound(1e-3, 1.0, True)},
-    "ctc": {"omega": Bound(2.0, 400.0, True), "zeta": Bound(0.2, 3.0)},
-    "sta": {"lam": _LAM, "k1": Bound(1e-4, 0.1, True), "k2": Bound(1e-4, 1.0, True)},
-    "proposed-sta": {"lam": _LAM, "k1": Bound(1e-4, 0.1, True), "k2": Bound(1e-4, 1.0, True), "Kv": _KV},
-}
+#: Share of the switching part the design rule allows in the fuzzy presets (see :func:`design_rule`).
+SWITCHING_SHARE = 0.25
+
+
+def envelope_bounds(preset, envelope=None):
+    """The search bounds of ``preset`` read off the design envelope (module docstring), ``{gain: Bound}``."""
+    from ..controllers import Envelope
+    from ..controllers.super_twisting import sta_gains
+
+    env = Envelope.default() if envelope is None else envelope
+    tau = float(env.torque_bound().max())          # the torque the task needs (worst case of the box)
+    dtau = float(env.uncertainty_bound().max())    # what the nominal model misses
+    w_env = float(np.max(env.qddot_max / np.maximum(env.qdot_max, 1e-12)))  # the envelope's fastest frequency
+    k1f, k2f = sta_gains(dtau * w_env / env.nominal.Ia, inertia=env.nominal.Ia)
+    cap = SWITCHING_SHARE * tau                     # the fuzzy presets' switching amplitude ceiling
+    b = {
+        "smc": {"lam": _LAM, "K": Bound(dtau, 0.05, True)},
+        "smc-bl": {"lam": _LAM, "K": Bound(dtau, 0.05, True), "phi": Bound(1e-3, 1.0, True)},
+        "proposed": {"lam": _LAM, "K": Bound(1e-5, cap, True), "Kv": _KV, "tau_margin": _MARGIN},
+        "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-5, cap, True), "Kv": _KV,
+                              "gamma": Bound(0.1, 1000.0, True), "tau_margin": _MARGIN},
+        "pid": {"kp": Bound(0.01, 10.0, True), "ki": Bound(0.01, 100.0, True), "kd": Bound(1e-3, 1.0, True)},
+        "ctc": {"omega": Bound(2.0, 400.0, True), "zeta": Bound(0.2, 3.0)},
+        "sta": {"lam": _LAM, "k1": Bound(k1f, 0.1, True), "k2": Bound(k2f, 1.0, True)},
+        "proposed-sta": {"lam": _LAM, "k1": Bound(1e-4, 10 * cap, True), "k2": Bound(1e-4, cap * w_env, True),
+                         "Kv": _KV, "tau_margin": _MARGIN},
+    }
+    if preset is None:
+        return b
+    if preset not in b:
+        raise ValueError(f"preset {preset!r} has no default search bounds; pass bounds={{gain: (lo, hi)}}")
+    return b[preset]
+
+
+#: Default search bounds per preset, from :meth:`spherectl.Envelope.default` (see the module docstring).
+PRESET_BOUNDS = envelope_bounds(None)
+
+#: Presets whose fuzzy part must carry the torque (the design rule of :func:`design_rule` applies).
+FUZZY_PRESETS = ("proposed", "proposed-adaptive", "proposed-sta")
+
+
+def design_rule(preset, gains, envelope=None):
+    """Whether a fuzzy preset's gains keep the switching part's linear term below the fuzzy part's.
+
+    The FIS acts near the origin like a PD of stiffness ``tau_max / e_max``
+    (:mod:`spherectl.controllers.fuzzy_scaling`); the ``Kv S`` term adds
+    ``Kv lam``. The rule asks ``Kv lam <= SWITCHING_SHARE * tau_max / e_max``
+    (a quarter), so that the fuzzy part, not the switching part, supplies the
+    equivalent torque. Other presets: always True.
+
+    Examples
+    --------
+    >>> design_rule("proposed", {"Kv": 0.02, "lam": 20.0, "tau_margin": 1.0})
+    True
+    >>> design_rule("proposed-sta", {"Kv": 0.9, "lam": 93.0, "tau_margin": 1.0})
+    False
+    """
+    if preset not in FUZZY_PRESETS:
+        return True
+    from ..controllers import DEFAULT_GAINS, Envelope
+
+    env = Envelope.default() if envelope is None else envelope
+    g = {**DEFAULT_GAINS[preset], **gains}
+    e_max = float(np.max(env.e_max if g.get("e_max") is None else g["e_max"]))
+    tau_max = g["tau_max"] if g.get("tau_max") is not None else float(env.tau_max(g.get("tau_margin", 1.0))[0])
+    return bool(float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * float(np.max(tau_max)) / e_max)
 
 
 def _as_bound(name, v):

@@ -21,9 +21,9 @@ import json
 import numpy as np
 
 from ..sim.studies import Table
-from .objective import TrackingObjective
-from .scenarios import as_sets, evaluate_pooled, training_sets
-from .space import search_space
+from .objective import PENALTY, RobustObjective
+from .scenarios import as_sets, evaluate_pooled
+from .space import design_rule, search_space
 
 __all__ = ["tune", "TuneResult", "minimise", "population_plan", "tune_presets", "write_gains"]
 
@@ -191,7 +191,14 @@ def _progress_callback(progress, total, preset):
     return None
 
 
-def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None, client=None, progress=None):
+def _default_train():
+    from .families import family_training_sets
+
+    return family_training_sets()
+
+
+def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None, client=None, progress=None,
+         rule=True):
     """Tune a preset's gains on a training scenario set.
 
     Parameters
@@ -199,15 +206,16 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     preset : str
         A preset of :func:`spherectl.controller`.
     train : ScenarioSet or dict of ScenarioSet, optional
-        Training scenarios, pooled (default :func:`~spherectl.tuning.training_sets`:
-        8 scenarios of 8 s of the 20 deg / 4 s circle, inertias within +-30 %,
-        40 % noise with different seeds, and 4 more that start 10 deg off the
-        reference).
+        Training scenarios, pooled (default
+        :func:`~spherectl.tuning.family_training_sets`: 20 scenarios of 7 s
+        over four reference families, plants over the envelope's box, half
+        with the 40 % noise, a quarter starting 10 deg off).
     objective : callable, optional
         ``objective(metrics) -> (n_candidates,)`` (see
         :mod:`spherectl.tuning.objective`); default
-        :class:`~spherectl.tuning.TrackingObjective` (RMS error in deg +
-        0.01 x torque total-variation rate in N m/s; failures -> 1e6).
+        :class:`~spherectl.tuning.RobustObjective` (mean + CVaR of the
+        per-scenario RMS error in deg + 0.01 x torque total-variation rate in
+        N m/s; a failure or a lost reference -> 1e6).
     budget : int
         Maximum number of candidate gain sets evaluated (each on every training scenario).
     seed : int
@@ -220,6 +228,10 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     progress : bool or callable, optional
         True: a tqdm bar over generations; a callable gets
         ``(generation, n_generations, best_objective)``.
+    rule : bool
+        Apply :func:`~spherectl.tuning.space.design_rule` (fuzzy presets: the
+        switching part's linear term at most a quarter of the fuzzy part's);
+        a candidate that breaks it is infeasible and is not simulated.
 
     Returns
     -------
@@ -234,8 +246,8 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     (['K', 'lam', 'phi'], True, True)
     """
     space = search_space(preset, bounds)
-    train = as_sets(training_sets() if train is None else train)
-    objective = TrackingObjective() if objective is None else objective
+    train = as_sets(_default_train() if train is None else train)
+    objective = RobustObjective() if objective is None else objective
     if not callable(objective):
         raise TypeError(f"objective must be callable as objective(metrics), got {type(objective).__name__}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -253,17 +265,26 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     def fun(X):
         X = np.atleast_2d(X)
         cands = [gains_of(X[:, s]) for s in range(X.shape[1])]
-        metrics = evaluate_pooled(preset, cands, train, client=client)
-        j = np.asarray(objective(metrics), float)
-        if j.shape != (len(cands),) or not np.all(np.isfinite(j)):
-            raise ValueError(f"objective must return {len(cands)} finite values, got shape {j.shape}: "
-                             "give infeasible candidates a large finite penalty")
-        terms = objective.terms(metrics) if hasattr(objective, "terms") else (np.full(len(cands), np.nan),) * 2
+        ok = np.array([design_rule(preset, c) if rule else True for c in cands])
+        n = len(cands)
+        j = np.full(n, float(getattr(objective, "penalty", PENALTY)))
+        rms, tv, nf = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, int)
+        if ok.any():
+            sub = [c for c, k in zip(cands, ok) if k]
+            metrics = evaluate_pooled(preset, sub, train, client=client)
+            js = np.asarray(objective(metrics), float)
+            if js.shape != (len(sub),) or not np.all(np.isfinite(js)):
+                raise ValueError(f"objective must return {len(sub)} finite values, got shape {js.shape}: "
+                                 "give infeasible candidates a large finite penalty")
+            j[ok] = js
+            if hasattr(objective, "terms"):
+                t0, t1 = objective.terms(metrics)
+                rms[ok], tv[ok] = t0, t1
+            nf[ok] = (~np.asarray(metrics["ok"], bool)).sum(1)
         gen = len(rows)
-        rows.append({"generation": np.full(len(cands), gen), "candidate": np.arange(len(cands)),
+        rows.append({"generation": np.full(n, gen), "candidate": np.arange(n),
                      **{k: np.array([c[k] for c in cands]) for k in names}, "objective": j,
-                     "rms_deg": np.asarray(terms[0], float), "tv": np.asarray(terms[1], float),
-                     "n_failed": (~np.asarray(metrics["ok"], bool)).sum(1)})
+                     "rms_deg": rms, "tv": tv, "n_failed": nf, "rule_ok": ok})
         return j
 
     cb = _progress_callback(progress, gens, preset)
@@ -304,12 +325,17 @@ def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progr
 
     if status not in (FINAL, PROVISIONAL):
         raise ValueError(f"status must be {FINAL!r} or {PROVISIONAL!r}, got {status!r}")
+    import time
+
     out = {}
     objective_desc = None
     for p in presets:
+        t0 = time.perf_counter()
         r = tune(p, train=train, budget=budget, seed=seed, client=client, progress=progress)
+        wall = time.perf_counter() - t0
         objective_desc = r.objective_description
-        out[p] = {"gains": r.gains, "objective": r.objective, "status": status, "provenance": r.provenance()}
+        out[p] = {"gains": r.gains, "objective": r.objective, "status": status,
+                  "provenance": {**r.provenance(), "wall_time_s": round(wall, 1)}}
     return {"provenance": {"budget": int(budget), "seed": int(seed), "objective": objective_desc,
                            "version": __version__, "status": status, "note": note,
                            "command": f"spherectl tune --preset {','.join(presets)} --budget {budget} --seed {seed}"},

@@ -68,8 +68,12 @@ _LAM = Bound(2.0, 200.0, True)
 _KV = Bound(1e-3, 1.0, True)
 _MARGIN = Bound(1.0, 10.0, True)
 
-#: Share of the switching part the design rule allows in the fuzzy presets (see :func:`design_rule`).
-SWITCHING_SHARE = 0.25
+#: Largest ratio of the switching part's linear stiffness ``Kv lam`` to the FIS's ``tau_max / e_max`` that the
+#: design rule allows in the fuzzy presets (see :func:`design_rule`).
+SWITCHING_SHARE = 0.05
+#: The fuzzy presets' switching amplitudes (``K``, ``K0``; ``k2`` per unit of the envelope's frequency) are at
+#: most this fraction of the envelope's needed-torque bound, so that the fuzzy part carries the torque.
+RESIDUAL_SHARE = 0.01
 
 
 def envelope_bounds(preset, envelope=None):
@@ -82,17 +86,17 @@ def envelope_bounds(preset, envelope=None):
     dtau = float(env.uncertainty_bound().max())    # what the nominal model misses
     w_env = float(np.max(env.qddot_max / np.maximum(env.qdot_max, 1e-12)))  # the envelope's fastest frequency
     k1f, k2f = sta_gains(dtau * w_env / env.nominal.Ia, inertia=env.nominal.Ia)
-    cap = SWITCHING_SHARE * tau                     # the fuzzy presets' switching amplitude ceiling
+    cap = RESIDUAL_SHARE * tau                      # the fuzzy presets' switching amplitude ceiling
     b = {
         "smc": {"lam": _LAM, "K": Bound(dtau, 0.05, True)},
         "smc-bl": {"lam": _LAM, "K": Bound(dtau, 0.05, True), "phi": Bound(1e-3, 1.0, True)},
-        "proposed": {"lam": _LAM, "K": Bound(1e-5, cap, True), "Kv": _KV, "tau_margin": _MARGIN},
-        "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-5, cap, True), "Kv": _KV,
+        "proposed": {"lam": _LAM, "K": Bound(1e-6, cap, True), "Kv": _KV, "tau_margin": _MARGIN},
+        "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-6, cap, True), "Kv": _KV,
                               "gamma": Bound(0.1, 1000.0, True), "tau_margin": _MARGIN},
         "pid": {"kp": Bound(0.01, 10.0, True), "ki": Bound(0.01, 100.0, True), "kd": Bound(1e-3, 1.0, True)},
         "ctc": {"omega": Bound(2.0, 400.0, True), "zeta": Bound(0.2, 3.0)},
         "sta": {"lam": _LAM, "k1": Bound(k1f, 0.1, True), "k2": Bound(k2f, 1.0, True)},
-        "proposed-sta": {"lam": _LAM, "k1": Bound(1e-4, 10 * cap, True), "k2": Bound(1e-4, cap * w_env, True),
+        "proposed-sta": {"lam": _LAM, "k1": Bound(1e-5, 20 * cap, True), "k2": Bound(1e-6, cap * w_env, True),
                          "Kv": _KV, "tau_margin": _MARGIN},
     }
     if preset is None:
@@ -115,12 +119,12 @@ def design_rule(preset, gains, envelope=None):
     The FIS acts near the origin like a PD of stiffness ``tau_max / e_max``
     (:mod:`spherectl.controllers.fuzzy_scaling`); the ``Kv S`` term adds
     ``Kv lam``. The rule asks ``Kv lam <= SWITCHING_SHARE * tau_max / e_max``
-    (a quarter), so that the fuzzy part, not the switching part, supplies the
+    (a twentieth), so that the fuzzy part, not the switching part, supplies the
     equivalent torque. Other presets: always True.
 
     Examples
     --------
-    >>> design_rule("proposed", {"Kv": 0.02, "lam": 20.0, "tau_margin": 1.0})
+    >>> design_rule("proposed", {"Kv": 0.02, "lam": 50.0, "tau_margin": 1.0})
     True
     >>> design_rule("proposed-sta", {"Kv": 0.9, "lam": 93.0, "tau_margin": 1.0})
     False

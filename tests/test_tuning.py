@@ -117,14 +117,27 @@ def test_progress_callback_and_validation():
         search_space("ctc", {"zeta": (1.0, 0.5)})
 
 
-def test_default_bounds_name_existing_gains_and_contain_defaults():
-    from spherectl.controllers.presets import HAND_GAINS
+def test_default_bounds_name_existing_gains_and_are_of_equal_kind():
+    """Issue 20: every preset's bounds are read off the same envelope in the same way."""
     from spherectl.tuning import PRESET_BOUNDS
+    from spherectl.tuning.space import FUZZY_PRESETS, RESIDUAL_SHARE
 
+    env = sc.Envelope.default()
     for preset, space in PRESET_BOUNDS.items():
         search_space(preset)  # every bounded gain exists
-        for k, b in space.items():
-            assert b.lo <= HAND_GAINS[preset][k] <= b.hi, (preset, k)
+    lams = {(b.lo, b.hi, b.log) for p, sp in PRESET_BOUNDS.items() for k, b in sp.items() if k == "lam"}
+    kvs = {(b.lo, b.hi, b.log) for p, sp in PRESET_BOUNDS.items() for k, b in sp.items() if k == "Kv"}
+    margins = {(b.lo, b.hi) for p, sp in PRESET_BOUNDS.items() for k, b in sp.items() if k == "tau_margin"}
+    assert len(lams) == 1 and len(kvs) == 1 and len(margins) == 1  # one lam / Kv / FIS-edge bound for all
+    assert next(iter(lams))[1] * 1e-3 <= 0.2  # lam dt <= 0.2 at 1 kHz
+    # model-based switching: the floor is the envelope's model error (brute-forced in test_envelope)
+    for p in ("smc", "smc-bl"):
+        assert PRESET_BOUNDS[p]["K"].lo == pytest.approx(env.uncertainty_bound().max())
+    # fuzzy presets: the switching amplitude is capped, so that the fuzzy part carries the torque
+    cap = RESIDUAL_SHARE * env.torque_bound().max()
+    assert PRESET_BOUNDS["proposed"]["K"].hi == pytest.approx(cap)
+    assert PRESET_BOUNDS["proposed-adaptive"]["K0"].hi == pytest.approx(cap)
+    assert all("tau_margin" in PRESET_BOUNDS[p] for p in FUZZY_PRESETS)
 
 
 def test_tuned_gains_loader(tmp_path):
@@ -219,7 +232,9 @@ def test_tuning_on_several_sets_pools_their_scenarios():
     r = tune("smc-bl", train=sets, budget=12, seed=0)
     parts = [evaluate("smc-bl", [r.gains], s) for s in sets.values()]
     pooled = {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]}
-    assert TrackingObjective()(pooled)[0] == pytest.approx(r.objective, rel=1e-12)
+    from spherectl.tuning import RobustObjective
+
+    assert RobustObjective()(pooled)[0] == pytest.approx(r.objective, rel=1e-12)  # the tuner's default objective
     got = evaluate_pooled("smc-bl", [r.gains], sets)
     np.testing.assert_array_equal(got["e_rms_total"], pooled["e_rms_total"])
     # the offset scenario starts 10 deg off on every axis (|e(0)| = 17.3 deg), the others on the reference

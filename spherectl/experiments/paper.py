@@ -17,7 +17,8 @@ from .scenario import Scenario, run_many
 
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
-    "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits",
+    "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits", "LAMBDA_DT_MAX", "SAMPLING_LAMBDAS",
+    "sampling_limit",
     "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "LYAPUNOV_MIN_SAMPLES", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
 ]
 
@@ -42,13 +43,19 @@ def comparison_scenarios(T=8.0, t_start=4.0):
             for c in TABLE_CONTROLLERS for label, u, n in CONDITIONS]
 
 
-LAMBDAS = (2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 640.0, 2560.0)
+#: Largest ``lambda dt`` of the claim-3 grid: the sampled loop holds a sliding motion well below 1
+#: (``e[k+1] = (1 - lambda dt) e[k]``); at 1 kHz the grid stops at lambda = 200.
+LAMBDA_DT_MAX = 0.2
+#: The claim-3 grid (1/s), every ``lambda dt <= LAMBDA_DT_MAX`` at 1 kHz.
+LAMBDAS = (2.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0)
+#: Lambdas beyond the grid, run only to report where the *sampled* loop fails (not the paper's claim).
+SAMPLING_LAMBDAS = (640.0, 2560.0)
 LAMBDA_CONTROLLERS = ("proposed", "proposed-adaptive", "smc-bl")
 LAMBDA_OFFSET_DEG = 5.0
 CONV_BAND_DEG = 0.5
 
 
-def lambda_scenarios(controller="proposed", lambdas=LAMBDAS, T=4.0):
+def lambda_scenarios(controller="proposed", lambdas=LAMBDAS, T=4.0, *, sampling=False, dt=1e-3):
     """Sliding-surface slope sweep (claim 3), nominal plant, no noise, starting *on the surface*.
 
     Initial error 5 deg per axis and initial velocity error ``-lam e0``, so
@@ -57,10 +64,30 @@ def lambda_scenarios(controller="proposed", lambdas=LAMBDAS, T=4.0):
     ``ln(10) / lam``. (Starting off the surface with a fixed switching gain,
     the reaching phase from ``S(0) = lam e0`` grows with ``lam`` and confounds
     the sweep.)
+
+    Claim 3 is judged on lambdas with ``lambda dt <= LAMBDA_DT_MAX``; larger
+    ones are refused unless ``sampling=True`` (the sampling-limit runs,
+    reported apart from the claim).
     """
     off = LAMBDA_OFFSET_DEG
-    return [Scenario(f"lambda/{controller}/{lam:g}", controller, gains={"lam": lam}, T=T, t_start=T / 2,
+    big = [lam for lam in lambdas if lam * dt > LAMBDA_DT_MAX * (1 + 1e-12)]
+    if big and not sampling:
+        raise ValueError(f"lambdas {big} have lambda dt > {LAMBDA_DT_MAX} at dt = {dt:g}: the sampled loop cannot hold "
+                         "them, so they say nothing about claim 3; pass sampling=True for the sampling-limit runs")
+    kind = "sampling" if sampling else "lambda"
+    return [Scenario(f"{kind}/{controller}/{lam:g}", controller, gains={"lam": lam}, T=T, t_start=T / 2, dt=dt,
                      initial_offset_deg=(off, -off, off), on_surface=True) for lam in lambdas]
+
+
+def sampling_limit(results):
+    """One sentence: where the sampled loop fails beyond the claim-3 grid (``results`` of the
+    :data:`SAMPLING_LAMBDAS` runs with :func:`convergence_evidence` metrics)."""
+    if not results:
+        return "not run"
+    dt = results[0].scenario.dt
+    parts = [f"lambda = {r.scenario.gains['lam']:g} (lambda dt = {r.scenario.gains['lam'] * dt:.3g}): "
+             + ("fails" if r.metrics["unstable"] else f"converges in {r.metrics['t_conv']:.3g} s") for r in results]
+    return "; ".join(parts)
 
 
 def convergence_evidence(result):
@@ -198,8 +225,9 @@ CLAIM_RULES = {
     2: "holds if, with 30 % inertia error and 40 % noise, the RMS tracking error of both readings of the "
        "proposed controller (fixed FIS `proposed`, adaptive `proposed-adaptive`) is below sign-SMC's; partially "
        "holds if one of them is",
-    3: "evaluated per controller over the lambda sweep starting on the surface (5 deg error, velocity error "
-       "-lambda e0): (a) the smallest lambda converges and is slower than the fastest lambda, (b) the largest "
+    3: f"evaluated per controller over the lambda sweep on the grid the sampled loop can hold (lambda dt <= "
+       f"{LAMBDA_DT_MAX}: lambda <= {LAMBDA_DT_MAX / 1e-3:g} at 1 kHz), starting on the surface (5 deg error, "
+       "velocity error -lambda e0): (a) the smallest lambda converges and is slower than the fastest lambda, (b) the largest "
        "lambda fails (diverges, ends with a larger error than it started with, or is not within 0.5 deg by the "
        "horizon), (c) over the converging range the time to bring the error within 0.5 deg never grows with "
        "lambda (5 % tolerance); holds if (a), (b), (c) all hold, partially holds if (a) and one of (b), (c) hold",

@@ -9,8 +9,8 @@ import numpy as np
 from ..analysis.metrics import signal
 from ..controllers.presets import DEFAULT_GAINS
 from ..motor import MotorParams, inertia_matrix
-from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, claim_verdicts, comparison_scenarios,
-                    lambda_limits, table_csv)
+from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDA_DT_MAX, LAMBDAS, SAMPLING_LAMBDAS, actuator_scenarios,
+                    claim_verdicts, comparison_scenarios, lambda_limits, sampling_limit, table_csv)
 from .provenance import provenance_markdown
 
 __all__ = ["reproduce", "lyapunov_evidence"]
@@ -121,9 +121,12 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     missing = [k for k in figs if k not in drawn]
     if missing:
         raise RuntimeError(f"figure scenarios {missing} are not rows of the comparison table")
-    lams = (5.0, 80.0, 2560.0) if quick else LAMBDAS
+    lams = (5.0, 80.0, 160.0) if quick else LAMBDAS
+    slams = SAMPLING_LAMBDAS[-1:] if quick else SAMPLING_LAMBDAS
     for ctrl in LAMBDA_CONTROLLERS:
         tasks.append(rt.Task(f"lambda/{ctrl}", rt.lambda_task, (ctrl, lams, 1.0 if quick else 4.0, str(out)), 2.0))
+        tasks.append(rt.Task(f"sampling/{ctrl}", rt.lambda_task, (ctrl, slams, 1.0 if quick else 4.0, str(out), True),
+                             0.5))
     tasks.append(rt.Task("lyapunov", rt.lyapunov_task, (1.0 if quick else 2.0, quick), 2.0))
     orients = DEFAULT_ORIENTATIONS[:1] if quick else DEFAULT_ORIENTATIONS
     margin_ctrls = ("proposed", "proposed-adaptive", "smc-bl")
@@ -139,8 +142,12 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     if run_tuned:
         from ..data import load_tuned_gains
 
+        from ..tuning.space import FUZZY_PRESETS as _FZ
+
         for p in load_tuned_gains()["presets"]:
             tasks.append(rt.Task(f"tuned/{p}", rt.compare_task, (p,), 4.0))
+            if p in _FZ:
+                tasks.append(rt.Task(f"shares/{p}", rt.shares_task, (p,), 2.0))
 
     def done(key, res):
         if key.startswith("table/"):
@@ -164,6 +171,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     files += save_figure(plot_comparison(rows, "chatter_tv"), str(out / "compare_chatter"))
 
     lam_results = {c: got[f"lambda/{c}"]["results"] for c in LAMBDA_CONTROLLERS}
+    sampling = {c: got[f"sampling/{c}"]["results"] for c in LAMBDA_CONTROLLERS}
     lyap = got["lyapunov"]
     margins = {c: got[f"margins/{c}"] for c in margin_ctrls}
     claims = claim_verdicts(table, lam_results, lyap)
@@ -183,15 +191,27 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         from ..sim.studies import Table
         from ..tuning import comparison_markdown, pareto_figure
 
+        from ..tuning.compare import family_figure, family_markdown, family_table, shares_markdown
+
         cmp = Table.concat([got[k] for k in got if k.startswith("tuned/")])
         cmp.to_csv(out / "comparison.csv")
         files.append(str(out / "comparison.csv"))
         files += save_figure(pareto_figure(cmp), str(out / "pareto_heldout"))
-        tuned_md = _tuned_section(cmp, comparison_markdown(cmp))
+        ft = family_table(cmp)
+        ft.to_csv(out / "heldout_by_family.csv")
+        files.append(str(out / "heldout_by_family.csv"))
+        files += save_figure(family_figure(ft), str(out / "heldout_by_family"))
+        shares = [got[k] for k in got if k.startswith("shares/")]
+        st = Table.concat(shares) if shares else None
+        if st is not None:
+            st.to_csv(out / "heldout_shares.csv")
+            files.append(str(out / "heldout_shares.csv"))
+        tuned_md = _tuned_section(cmp, comparison_markdown(cmp)) + _family_section(ft, family_markdown(ft), st,
+                                                                                   shares_markdown(st) if st else "")
     elif not quick:
         tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it would about triple the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
-    report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
+    report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients, sampling)
     (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
     note(f"wrote {len(files)} files to {out}")
@@ -206,16 +226,34 @@ def _tuned_section(table, markdown):
     from ..data import load_tuned_gains
 
     prov = load_tuned_gains().get("provenance", {})
-    return ("\n## Tuned comparison: one tuner, equal budget, held-out scenarios (issue 11)\n\n"
+    return ("\n## Tuned comparison: one tuner, equal budget, held-out scenarios (issues 11, 20)\n\n"
             "Every preset tuned by `spherectl tune` (vectorised differential evolution on the batch engine) with the "
-            f"same budget, seed and training set ({prov.get('budget', '?')} candidates, seed {prov.get('seed', '?')}); "
-            "`default`: the hand-set gains of 0.1 (`HAND_GAINS`); held-out: other noise seeds, inertias outside "
-            "the training range, a centre-of-mass offset with gravity, a 30 deg / 3 s circle and a step. Objective: "
-            "mean RMS tracking error (deg) + 0.01 x torque total variation (N m/s); a failed run counts 1e6.\n\n"
+            f"same budget, seed and training set ({prov.get('budget', '?')} candidates, seed {prov.get('seed', '?')}): "
+            "`family_training_sets`, 16 scenarios of 6 s over four reference families (circles, Lissajous paths, "
+            "smoothed steps, random per-axis sines) and plants drawn inside the default envelope's box (inertias "
+            "+-30 %, viscous friction, centre-of-mass offset with gravity), half with the 40 % noise, a quarter "
+            "10 deg off. `default`: the hand-set gains of 0.1 (`HAND_GAINS`); held-out (`family_heldout_sets`): "
+            "three reference families training never uses (figure-eight, circle with spin, nodding), on the 8 "
+            "full-friction corners of the box and the nominal plant, clean and noisy, from the reference and from 8 and 20 deg "
+            "off. Objective: mean + CVaR_0.8 over scenarios of RMS tracking error (deg) + 0.01 x torque total "
+            "variation (N m/s); a failed run or one that loses the reference counts 1e6.\n\n"
             + markdown + "\n")
 
 
-def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orientations):
+def _family_section(ft, fmd, st, smd):
+    """Report sections: held-out RMS by reference family (mean and worst case) and the fuzzy parts' shares."""
+    s = ("\n## Held-out comparison by reference family (issue 20)\n\n"
+         "Tuned gains; every family has 6 sets (clean and noisy, from 0, 8 and 20 deg off) of 9 plants (nominal and the 8 full-friction corners of the box). A run "
+         "*loses the reference* if its RMS error exceeds 1 deg or its max error over the metric window 2 deg.\n\n"
+         + fmd + "\n\n![held-out RMS by family](heldout_by_family.png)\n")
+    if st is not None:
+        s += ("\n## The fuzzy part's share of the needed torque, clean held-out runs (issue 20)\n\n"
+              "needed = the true plant's inverse dynamics along the trajectory it actually moved; share = "
+              "RMS(tau_eq) / RMS(needed), mismatch = RMS(tau_eq - needed) / RMS(needed), t >= 2 s.\n\n" + smd + "\n")
+    return s
+
+
+def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orientations, sampling=None):
     p = MotorParams.default()
     s = ["# spherectl: reproduction of Siahbazi et al. (IJISA 2014)\n",
          "Generated by `spherectl reproduce`; every number below is computed by the run that wrote this file "
@@ -232,15 +270,17 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     s.append("- Gains (presets, SI): " + "; ".join(
         f"`{k}`: " + ", ".join(f"{g}={v}" for g, v in vals.items() if v is not None and g != "fis")
         for k, vals in DEFAULT_GAINS.items()) + ".\n")
-    from ..controllers.fuzzy_scaling import reference_torque_bound
+    from ..controllers import Envelope
     from ..controllers.presets import BUILDERS
 
+    env = Envelope.default()
     for k in FUZZY_PRESETS:
         g = DEFAULT_GAINS[k]
         doc = " ".join((BUILDERS[k].__doc__ or "").split())
-        s.append(f"- `{k}`: {doc} FIS scaled from the design envelope (`fuzzy_scaling`): e_max = {g['e_max']:g} rad, "
-                 f"edot_max = lam e_max = {g['lam'] * g['e_max']:g} rad/s, output edge tau_max = {g['tau_margin']:g} x "
-                 f"the circle's peak nominal torque = {reference_torque_bound(margin=g['tau_margin'])[0]:.3g} N m.\n")
+        e_max = float(env.e_max[0]) if g["e_max"] is None else float(np.max(g["e_max"]))
+        s.append(f"- `{k}`: {doc} FIS scaled from the design envelope (`Envelope.default()`, `fuzzy_scaling`): "
+                 f"e_max = {e_max:g} rad, edot_max = lam e_max = {g['lam'] * e_max:g} rad/s, output edge tau_max = "
+                 f"{g['tau_margin']:.3g} x the envelope's needed-torque bound = {env.tau_max(g['tau_margin'])[0]:.3g} N m.\n")
     s.append("\n## Claims\n\n")
     for c in claims:
         s.append(f"### Claim {c['claim']}: {c['text']}\n\n- Rule: {c['rule']}.\n- Evidence: {c['evidence']}.\n"
@@ -287,9 +327,9 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     s.append("\nt_ideal = ln(10)/lambda: the ideal sliding motion e0 exp(-lambda t) from 5 deg into 0.5 deg. "
              "`unstable` counts a run that diverged, ended above its initial error or never entered the band.\n")
     s.append("\n### What limits lambda\n\n")
-    from ..controllers.fuzzy_scaling import reference_torque_bound
+    from ..controllers import Envelope
 
-    tau_fis = float(reference_torque_bound(margin=DEFAULT_GAINS["proposed"]["tau_margin"])[0])
+    tau_fis = float(Envelope.default().tau_max(DEFAULT_GAINS["proposed"]["tau_margin"])[0])
     for ctrl, res in lam_results.items():
         lim = lambda_limits(res)
         r0 = res[0]
@@ -300,15 +340,15 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
             follow = (f"does not follow the ideal sliding time at any lambda (lambda = {r0.scenario.gains['lam']:g}: "
                       f"{r0.metrics['t_conv']:.3g} s vs {r0.metrics['t_ideal']:.3g} s ideal)")
         fail = (f"first failure at lambda = {lim['lam_fail']:g} (lambda dt = {lim['lam_fail_dt']:.3g})"
-                if np.isfinite(lim["lam_fail"]) else "no failure in the sweep")
+                if np.isfinite(lim["lam_fail"]) else "no failure on the grid")
         s.append(f"- `{ctrl}`: {follow}; fastest at lambda = {lim['lam_fastest']:g}; {fail}.\n")
-    s.append(f"\nReading: the fixed FIS saturates at tau_max = {tau_fis:.3g} N m ({DEFAULT_GAINS['proposed']['tau_margin']:.3g}x the circle's peak torque), so "
-             "`proposed` cannot hold the surface once Ia lambda^2 e0 exceeds it (lambda of a few 1/s); beyond, its "
-             "convergence is set by the saturated FIS and the slow modified-PD term on the filtered surface "
-             "(tau_f = 0.1 s), and since edot_max = lambda e_max its fuzzy damping falls as 1/lambda until the "
-             "loop oscillates. `proposed-adaptive` (unsaturated adaptation, measured S) and `smc-bl` (model-based) "
-             "follow the ideal time until sampling and the boundary layer take over: the error dynamics "
-             "e[k+1] = (1 - lambda dt) e[k] of a sampled sliding motion are lost as lambda dt approaches 1-2.\n")
+    s.append(f"\nThe grid stops at lambda dt = {LAMBDA_DT_MAX:g} (lambda = {LAMBDA_DT_MAX / 1e-3:g} at 1 kHz): beyond, "
+             "the sampled sliding motion e[k+1] = (1 - lambda dt) e[k] is lost as lambda dt approaches 1-2, which "
+             "is the sampling, not the paper's claim. The fixed FIS saturates at tau_max = "
+             f"{tau_fis:.3g} N m, so `proposed` cannot hold the surface once Ia lambda^2 e0 exceeds it.\n")
+    if sampling:
+        s.append("\n**Sampling limit (not the paper's claim; lambda beyond the grid, same runs otherwise):** "
+                 + " | ".join(f"`{c}`: {sampling_limit(r)}" for c, r in sampling.items()) + ".\n")
     s.append("\n## Lyapunov check (claim 4) on eq. (43)\n\n")
     s.append("The proof assumes the unfiltered surface S = (qd_dot - qdot) + lambda e, no projection and no "
              "leakage; `proposed-adaptive` uses that S in every block. `proof`: consequent bounds widened so the "

@@ -167,15 +167,16 @@ def table_task(scenarios, figures, out):
     return {"results": _light(res), "files": files}
 
 
-def lambda_task(controller, lams, T, out):
-    """One controller's lambda sweep (claim 3) with its convergence evidence and figure."""
+def lambda_task(controller, lams, T, out, sampling=False):
+    """One controller's lambda sweep (claim 3) with its convergence evidence and figure; ``sampling=True``:
+    the sampling-limit runs beyond the claim's grid (no figure)."""
     from ..plotting import plot_lambda_sweep, save_figure
     from .paper import convergence_evidence, lambda_scenarios, run_table
 
-    res = run_table(lambda_scenarios(controller, lams, T=T))
+    res = run_table(lambda_scenarios(controller, lams, T=T, sampling=sampling))
     for r in res:
         r.metrics.update(convergence_evidence(r))
-    files = save_figure(plot_lambda_sweep(res), str(Path(out) / f"lambda_sweep_{controller}"))
+    files = [] if sampling else save_figure(plot_lambda_sweep(res), str(Path(out) / f"lambda_sweep_{controller}"))
     return {"results": _light(res), "files": files}
 
 
@@ -239,3 +240,10 @@ def compare_task(preset):
     from ..tuning import compare
 
     return compare(presets=[preset])
+
+
+def shares_task(preset):
+    """The fuzzy part's share of the needed torque on the clean held-out runs (:func:`spherectl.tuning.shares_table`)."""
+    from ..tuning.compare import shares_table
+
+    return shares_table([preset])

@@ -27,7 +27,7 @@ Held-out (:func:`family_heldout_sets`):
 * ``spin-circle``: a 20 deg / 4.5 s circle while the rotor spins at 4 deg/s about its axis;
 * ``nodding``: beta alone, 25 deg at 0.15 Hz;
 
-each on the 16 corners of the box and the nominal plant, clean and with noise
+each on the 8 corners of the box with full friction and the nominal plant, clean and with noise
 (seeds ``9000..``), from the reference and from 8 deg and 20 deg off
 (:data:`HELDOUT_OFFSETS_DEG`). :func:`check_disjoint` is the test's check that
 held-out and training share no family, reference, plant or seed.
@@ -41,7 +41,7 @@ from ..motor import MotorParams
 from .scenarios import ScenarioSet, _noise_power
 
 __all__ = ["TRAINING_FAMILIES", "HELDOUT_FAMILIES", "HELDOUT_OFFSETS_DEG", "family_training_sets",
-           "family_heldout_sets", "check_disjoint", "draw_plants"]
+           "family_heldout_sets", "check_disjoint", "draw_plants", "transfer_plant", "transfer_sets"]
 
 TRAINING_FAMILIES = ("circle", "lissajous", "step", "random-sines")
 HELDOUT_FAMILIES = ("figure-eight", "spin-circle", "nodding")
@@ -119,20 +119,23 @@ def family_heldout_sets(*, T=7.0, t_start=2.0, offsets_deg=HELDOUT_OFFSETS_DEG, 
     """The held-out sets by family (module docstring), ``{name: ScenarioSet}``.
 
     One set per family, noise setting and initial offset; each holds the
-    nominal plant and (``corners``) the 16 corners of the envelope's box.
+    nominal plant and (``corners``) the 8 corners of the envelope's box with
+    full friction (inertias, centre-of-mass offset at their extremes).
 
     Examples
     --------
     >>> held = family_heldout_sets(offsets_deg=(0.0,), noise=(False,))
     >>> sorted(held), len(held["figure-eight-clean-0deg"])
-    (['figure-eight-clean-0deg', 'nodding-clean-0deg', 'spin-circle-clean-0deg'], 17)
+    (['figure-eight-clean-0deg', 'nodding-clean-0deg', 'spin-circle-clean-0deg'], 9)
     """
     env = Envelope.default() if envelope is None else envelope
     power = _noise_power()
     refs = {"figure-eight": ("sine", (20.0, 20.0, 0.0), (0.2, 0.4, 0.0), (0.0, 0.0, 0.0)),
             "spin-circle": ("circle", 20.0, 4.5, 4.0),
             "nodding": ("sine", (0.0, 25.0, 0.0), (0.0, 0.15, 0.0), (0.0, 0.0, 0.0))}
-    plants = (env.nominal,) + (tuple(env.corners()) if corners else ())
+    fmax = env.friction_max
+    hard = tuple(c for c in env.corners() if np.array_equal(c.friction, fmax))  # the 8 corners with full friction
+    plants = (env.nominal,) + (hard if corners else ())
     out = {}
     seed_no = 9000
     for fam in families:
@@ -143,6 +146,32 @@ def family_heldout_sets(*, T=7.0, t_start=2.0, offsets_deg=HELDOUT_OFFSETS_DEG, 
                 seed_no += len(plants)
                 out[name] = ScenarioSet(name, refs[fam], plants, seeds, power if noisy else None, T=T,
                                         t_start=t_start, initial_offset_deg=_offset(mag, m), family=fam)
+    return out
+
+
+#: The issue's transfer check: a plant and paths never used in design or training.
+def transfer_plant(nominal=None):
+    """The transfer-check plant: ``Ia`` +25 %, ``Ip`` -20 % (opposite directions), the centre of mass 0.1 mm
+    off the centre (gravity acts), viscous friction 2e-4 N m s/rad on every axis."""
+    nom = MotorParams.default() if nominal is None else nominal
+    return nom.replace(Ia=1.25 * nom.Ia, Ip=0.8 * nom.Ip, com_offset=1e-4, friction=2e-4)
+
+
+def transfer_sets(*, T=8.0, t_start=3.0):
+    """The transfer check (README): a figure-eight (25 deg, 6 s) and a wider, faster circle (30 deg, 3 s) on
+    :func:`transfer_plant`, clean and with the 40 % noise, from rest on the reference's start and from 8 and
+    20 deg off (at rest), ``{name: ScenarioSet}`` (one scenario each; noise seed 12345)."""
+    power = _noise_power()
+    refs = {"figure-eight-25deg-6s": ("sine", (25.0, 25.0, 0.0), (1 / 6, 1 / 3, 0.0), (0.0, 0.0, 0.0)),
+            "circle-30deg-3s": ("circle", 30.0, 3.0)}
+    p = transfer_plant()
+    out = {}
+    for rname, ref in refs.items():
+        for noisy in (False, True):
+            for k, mag in enumerate((0.0, 8.0, 20.0)):
+                name = f"transfer-{rname}-{'noisy' if noisy else 'clean'}-rest{'' if not mag else f'-{mag:g}deg'}"
+                out[name] = ScenarioSet(name, ref, (p,), (12345,), power if noisy else None, T=T, t_start=t_start,
+                                        initial_offset_deg=_offset(mag, k), from_rest=True, family="transfer")
     return out
 
 

@@ -73,6 +73,8 @@ class ScenarioSet:
         Horizon, start of the metric window, sample time (s).
     initial_offset_deg : tuple of 3 floats
         Initial orientation error ``q(0) - q_d(0)`` (deg) of every scenario.
+    from_rest : bool
+        Start at rest (``qdot(0) = 0``) instead of at the reference's velocity.
     family : str
         Reference family (``"circle"``, ``"figure-eight"``, ...; default: the reference's kind). Training
         and held-out sets are disjoint by family (:func:`spherectl.tuning.family_heldout_sets`).
@@ -88,6 +90,7 @@ class ScenarioSet:
     dt: float = 1e-3
     initial_offset_deg: tuple = (0.0, 0.0, 0.0)
     family: str = ""
+    from_rest: bool = False
 
     def __post_init__(self):
         if len(self.params) != len(self.seeds) or not self.params:
@@ -117,7 +120,7 @@ class ScenarioSet:
                 "com_offset": [float(p.com_offset) for p in self.params],
                 "friction": [[float(v) for v in p.friction] for p in self.params],
                 "noise_power": None if self.noise_power is None else np.asarray(self.noise_power).tolist(),
-                "initial_offset_deg": list(self.initial_offset_deg)}
+                "initial_offset_deg": list(self.initial_offset_deg), "from_rest": bool(self.from_rest)}
 
 
 def _jsonable(x):
@@ -250,7 +253,8 @@ def _x0_motor(sset):
     orientation offset by ``initial_offset_deg`` (what the engine starts from without an offset)."""
     y0 = reference_block(sset.reference, sset.dt).kernel.evaluate(np.array([0.0]))[0]
     q0 = y0[0:3] + np.radians(sset.initial_offset_deg) if any(sset.initial_offset_deg) else y0[0:3]
-    return np.tile(np.r_[q0, y0[3:6]], (len(sset), 1))
+    v0 = np.zeros(3) if sset.from_rest else y0[3:6]
+    return np.tile(np.r_[q0, v0], (len(sset), 1))
 
 
 def _merge_key(sset):
@@ -376,7 +380,7 @@ def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
     scen["motor.params"] = ParamBatch(*(np.asarray(f)[rows_s] for f in pb))
     if first.noise_power is not None:
         scen["disturbance.seed"] = np.asarray(seeds, np.uint64)[rows_s]
-    if any(any(sset.initial_offset_deg) for sset in sets):
+    if any(any(sset.initial_offset_deg) or sset.from_rest for sset in sets):
         scen["x0.motor"] = np.concatenate([_x0_motor(sset) for sset in sets])[rows_s]
     n = P * S
     if chunk_size is None:

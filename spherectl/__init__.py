@@ -31,7 +31,7 @@ from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_
 from . import tuning
 from .tuning import tune, TuneResult
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",

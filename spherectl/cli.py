@@ -95,7 +95,7 @@ def _nonneg(text):
 def _version():
     import control
 
-    from . import __version__
+    from ._version import __version__
 
     return f"spherectl {__version__} (python-control {control.__version__}, Python {sys.version.split()[0]})"
 

@@ -94,7 +94,7 @@ def provenance(runtime_s=None, *, root=None):
     >>> p["versions"]["numpy"] == numpy.__version__
     True
     """
-    from .. import __version__
+    from .._version import __version__
     from .._backend import numba_available
 
     root = Path(root) if root is not None else Path(__file__).resolve().parents[2]

@@ -121,11 +121,16 @@ def reference_block(spec, dt):
 
 
 def _noise_power():
-    from ..experiments.scenario import Scenario, reference_torque
+    """Noise power: :data:`NOISE_FRACTION` of the reference torque's power (the ideal input torque, nominal
+    inverse dynamics along one period of the 20 deg / 4 s circle sampled at 1 ms; the same value as
+    ``experiments.reference_torque`` of the default experiment, without importing the layer above)."""
+    from ..motor import inverse_dynamics
     from ..signals import noise_power_for_fraction
+    from ..signals.references import circle
 
-    return noise_power_for_fraction(reference_torque(Scenario("noise", "smc")), NOISE_FRACTION,
-                                    sample_time=NOISE_SAMPLE_TIME)
+    y = circle(np.radians(20.0), 4.0).kernel.evaluate(np.arange(0.0, 4.0, 1e-3))
+    torque = inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], MotorParams.default())
+    return noise_power_for_fraction(torque, NOISE_FRACTION, sample_time=NOISE_SAMPLE_TIME)
 
 
 def _inertia_draws(n, rel, seed):

@@ -163,7 +163,7 @@ class TuneResult:
 
     def provenance(self):
         """JSON-friendly record of how the gains were obtained."""
-        from .. import __version__
+        from .._version import __version__
 
         return {"preset": self.preset, "budget": self.budget, "seed": self.seed,
                 "n_evaluations": self.n_evaluations, "objective": self.objective_description,
@@ -299,7 +299,7 @@ def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progr
     note : str
         Free text stored in the provenance.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..data import FINAL, PROVISIONAL
 
     if status not in (FINAL, PROVISIONAL):

@@ -21,10 +21,7 @@ from .motor import (
 from .motor import condition_number as torque_condition_number
 
 from . import analysis, controllers, experiments, fuzzy, motor, plotting, signals, sim
-from .signals import references
-import sys as _sys
-
-_sys.modules[__name__ + ".references"] = references  # so that `import spherectl.references` works too
+from . import references  # the short name of spherectl.signals.references (a thin module, spherectl/references.py)
 from .controllers import Controller, controller, PRESETS
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops

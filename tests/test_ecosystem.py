@@ -24,10 +24,14 @@ def test_analysis_linear_is_an_attribute_without_importing_it():
     assert out == ["spherectl.analysis.linear", "True"]
 
 
-def test_import_spherectl_references_is_the_signals_module():
-    out = subprocess.run([sys.executable, "-c", "import spherectl.references as r, spherectl.signals.references as s;"
-                          "print(r is s, r.circle is s.circle)"], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["True", "True"]
+def test_import_spherectl_references_gives_the_signals_objects():
+    # a fresh interpreter: `import spherectl.references` works on its own, and every name is the signals object
+    code = ("import spherectl.references as r, spherectl.signals.references as s, spherectl as sc, sys;"
+            "print(sc.references is r, r.circle is s.circle, r.CircleKernel is s.CircleKernel,"
+            " all(getattr(r, n) is getattr(s, n) for n in dir(s) if not n.startswith('__')),"
+            " sys.modules['spherectl.references'] is r)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True"] * 5
 
 
 def test_pole_scan_docstring_names_its_keys():

@@ -13,7 +13,7 @@ import spherectl as sc  # noqa: E402
 from spherectl.controllers.presets import HAND_GAINS  # noqa: E402  (expected values derived for the hand-set gains)
 from spherectl.blocks import Kernel, make_block  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
-from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
+from spherectl.sim import FusedLoop, run_sampled, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
 from spherectl.sim.compiled import (FAILURE_CODES, NotCompilable, Param, Twin, compile_loop, loop_spec,  # noqa: E402
                                     register_twin, simulate_compiled)
@@ -58,7 +58,7 @@ def test_equals_numpy_fused_replica(compiled, name):
     loop, cl = compiled[name]
     t = time_grid(loop, 2.0)
     x0 = initial_state(loop)
-    X, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    X, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     res = simulate_compiled(cl, t, x0)
     assert np.max(np.abs(res.outputs.T - Y)) <= 1e-12
     # the run goes somewhere: the rotor moved along the circle
@@ -70,7 +70,7 @@ def test_blocks_and_last_semantics(compiled):
     loop, cl = compiled["proposed"]
     t = time_grid(loop, 0.5)
     x0 = initial_state(loop)
-    X, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    X, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     cols = cl.output_columns()
     x = x0[None].copy()
     parts = []
@@ -91,7 +91,7 @@ def test_blocks_and_last_semantics(compiled):
     # without last, x has advanced one more step
     x = x0[None].copy()
     cl.run_block(t, x, cols[:0])
-    x_next = FusedLoop(loop, precompute=False).run_sampled(np.append(t, t[-1] + DT), x0)[0][-1]
+    x_next = run_sampled(FusedLoop(loop, precompute=False), np.append(t, t[-1] + DT), x0)[0][-1]
     assert np.max(np.abs(x[0] - x_next)) <= 1e-12
 
 
@@ -125,7 +125,7 @@ def test_batched_parameters_equal_numpy_batch():
     x0 = np.tile(initial_state(loop), (n, 1))
     ref = fl.kernels[fl.block_index("reference")].output(0.0, np.zeros((n, 0)), np.zeros((n, 0)))
     x0[:, fl.xs[fl.block_index("motor")]] = np.concatenate([ref[:, :3], ref[:, 3:6]], -1)
-    X, Y = fl.run_sampled(t, x0)
+    X, Y = run_sampled(fl, t, x0)
     out, code, _ = simulate_compiled(cl, t, x0)
     assert not code.any()
     assert np.max(np.abs(out - Y)) <= 1e-12
@@ -240,7 +240,7 @@ def test_structure_cache_shares_the_compiled_step(compiled):
     t = time_grid(loop, 0.3)
     a = simulate_compiled(cl, t, initial_state(loop)).outputs
     b = simulate_compiled(cl2, t, initial_state(loop2)).outputs
-    ref = FusedLoop(loop2, precompute=False).run_sampled(t, initial_state(loop2))[1]
+    ref = run_sampled(FusedLoop(loop2, precompute=False), t, initial_state(loop2))[1]
     assert np.max(np.abs(b.T - ref)) <= 1e-12 and np.max(np.abs(a - b)) > 1e-6  # the new gains are used
 
 
@@ -275,7 +275,7 @@ def test_register_a_twin_for_a_new_kernel():
         cl = compile_loop(FusedLoop(loop))
         t = time_grid(loop, 0.2)
         res = simulate_compiled(cl, t, initial_state(loop))
-        ref = FusedLoop(loop, precompute=False).run_sampled(t, initial_state(loop))[1]
+        ref = run_sampled(FusedLoop(loop, precompute=False), t, initial_state(loop))[1]
         assert np.max(np.abs(res.outputs.T - ref)) <= 1e-12
     finally:
         register_twin(GainKernel, None)
@@ -326,7 +326,7 @@ def test_lti_block_and_weighted_wiring():
     t = time_grid(loop, 0.5)
     x0 = np.zeros(loop.nstates)
     x0[fl.xs[fl.block_index("motor")]] = [0.02, -0.01, 0.0, 0.1, 0.0, 0.0]
-    X, Y = fl.run_sampled(t, x0)
+    X, Y = run_sampled(fl, t, x0)
     out, code, _ = simulate_compiled(cl, t, x0[None])
     assert not code.any()
     assert np.max(np.abs(out[0] - Y)) <= 1e-12

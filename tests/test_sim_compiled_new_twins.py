@@ -14,7 +14,7 @@ from spherectl.controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel  
 from spherectl.experiments.scenario import Scenario, build_loop, initial_plant_state  # noqa: E402
 from spherectl.fuzzy import paper_fis  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
-from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
+from spherectl.sim import FusedLoop, run_sampled, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
 from spherectl.sim.compiled import NotCompilable, compile_loop, evaluate_twin, simulate_compiled, twin_for  # noqa: E402
 from spherectl.sim.compiled.twins.adaptive_fuzzy import pairwise_sum  # noqa: E402
@@ -184,7 +184,7 @@ def test_preset_loop_equals_numpy_replica(compiled, name, noise):
     t = time_grid(loop, 0.5)
     x0 = initial_state(loop, OFFSET)  # start off the reference: the equivalent and switching parts act
     # FusedLoop(precompute=False) replicates python-control bit for bit (test_sim_fused)
-    _, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    _, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     res = simulate_compiled(cl, t, x0)
     assert np.max(np.abs(res.outputs.T - Y)) <= TOL
     q = Y[:, FusedLoop(loop).output_index("q")]
@@ -212,7 +212,7 @@ def test_experiment_loop_compiles(name):
     cl = compile_loop(FusedLoop(loop))
     t = time_grid(loop, 0.3)
     x0 = initial_state(loop, initial_plant_state(s))
-    _, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    _, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     assert np.max(np.abs(simulate_compiled(cl, t, x0).outputs.T - Y)) <= TOL
 
 
@@ -236,7 +236,7 @@ def test_batched_gains_equal_numpy_batch(compiled, name, scen):
     assert cl.n == n
     t = time_grid(loop, 0.3)
     x0 = np.tile(initial_state(loop, OFFSET), (n, 1))
-    _, Y = fl.run_sampled(t, x0)
+    _, Y = run_sampled(fl, t, x0)
     out, code, _ = simulate_compiled(cl, t, x0)
     assert not code.any()
     assert np.max(np.abs(out - Y)) <= TOL

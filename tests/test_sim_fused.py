@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import spherectl as sc
-from spherectl.sim import FusedLoop, UnsupportedBlock, initial_state, time_grid
+from spherectl.sim import FusedLoop, run_sampled, UnsupportedBlock, initial_state, time_grid
 
 DT = 1e-3
 
@@ -53,7 +53,7 @@ def test_fused_without_precompute_replicates_python_control_bitwise():
     t = time_grid(loop, 0.1)
     x0 = initial_state(loop)
     ref = control.input_output_response(loop, t, U=0, X0=x0, t_eval=t)
-    X, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    X, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     np.testing.assert_array_equal(X.T, ref.states)
     np.testing.assert_array_equal(Y.T, ref.outputs)
 

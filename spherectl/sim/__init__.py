@@ -4,7 +4,7 @@ studies (in-process or on Dask)."""
 from .._backend import backend, get_backend, numba_available, set_backend
 from .._validation import SimulationError
 from .batch import BatchResult, progress_bar, run_batch
-from .engine import REASONS, EngineResult, run_engine
+from .engine import REASONS, EngineResult, run_engine, run_sampled
 from .fused import FusedLoop, UnsupportedBlock
 from .metrics_stream import METRIC_NAMES, StreamingMetrics
 from .scenarios import batched_kernels, normalise_scenarios, param_kernels, scenario_count, take_scenarios
@@ -14,7 +14,7 @@ from .studies import StudyChunkWarning, Table, monte_carlo, run_study, sweep
 from .stack import stack_loops
 
 __all__ = ["simulate", "initial_state", "initial_states", "time_grid", "METHODS", "SimulationResult",
-           "SimulationError", "FusedLoop", "UnsupportedBlock", "run_engine", "EngineResult", "REASONS",
+           "SimulationError", "FusedLoop", "UnsupportedBlock", "run_engine", "run_sampled", "EngineResult", "REASONS",
            "run_batch", "BatchResult", "take_scenarios", "scenario_count", "normalise_scenarios", "batched_kernels",
            "param_kernels", "progress_bar", "StreamingMetrics", "METRIC_NAMES",
            "run_study", "monte_carlo", "sweep", "Table", "StudyChunkWarning", "loop_fingerprint",

@@ -48,7 +48,7 @@ except ImportError:  # pragma: no cover - depends on the branch
     class NotCompilable(TypeError):
         """Stand-in for :class:`spherectl.sim.compiled.NotCompilable` when the package is absent."""
 
-__all__ = ["run_engine", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
+__all__ = ["run_engine", "run_sampled", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
 
 REASONS = {1: "non-finite state", 2: "qdot limit", 3: "singular", 4: "non-finite output", 5: "state out of range"}
 KERNEL_ERROR = 9
@@ -303,6 +303,36 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
             X[r, max(run.k_fail[r], 0):] = np.nan
     return EngineResult(t, run.code, run.k_fail, run.reason.astype(str), run.block.astype(str),
                         run.signal.astype(str), rec, X, cl is not None, run.exception)
+
+
+def run_sampled(fl, t, x0, *, record_states=True):
+    """Sampled simulation of the fused loop ``fl`` on ``t`` from ``x0`` (``(nx,)`` or ``(N, nx)``), NumPy kernels.
+
+    :func:`run_engine` with ``compiled=False`` and no ``qdot``/``cos`` limits (the
+    reference the compiled step is tested against). This was ``FusedLoop.run_sampled``:
+    it lives here so that the fused loop does not import the engine that imports it.
+
+    Returns
+    -------
+    (X, Yout) : ndarray ``(..., n_t, nx)`` or None, ndarray ``(..., n_t, noutputs)``
+        Time on axis -2; failed rows hold NaN from their failure on.
+
+    Examples
+    --------
+    >>> import numpy as np, spherectl as sc
+    >>> from spherectl.sim import FusedLoop, initial_state, time_grid
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=1e-3), sc.references.step(0.1, dt=1e-3),
+    ...                       sc.controller("ctc", dt=1e-3))
+    >>> X, Y = run_sampled(FusedLoop(loop), time_grid(loop, 0.01), initial_state(loop))
+    >>> X.shape, Y.shape
+    ((11, 6), (11, 30))
+    """
+    x0 = np.asarray(x0, float)
+    single = x0.ndim == 1
+    res = run_engine(fl, t, x0[None] if single else x0, record_states=record_states, compiled=False,
+                     qdot_max=np.inf, cos_margin=0.0)
+    X, Y = res.states, fl.outputs_from_columns(res.recorded)
+    return (X[0] if single and X is not None else X), (Y[0] if single else Y)
 
 
 def _records_states(cl):

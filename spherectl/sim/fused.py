@@ -342,19 +342,3 @@ class FusedLoop:
         """Time-block length keeping the source buffer below :data:`SOURCE_BUFFER` floats."""
         width = sum(self.ys[i].stop - self.ys[i].start for i in self.sources) or 1
         return int(np.clip(SOURCE_BUFFER // (width * max(1, batch)), 16, 1024))
-
-    def run_sampled(self, t, x0, *, record_states=True):
-        """Sampled simulation on ``t`` from ``x0`` (``(nx,)`` or ``(N, nx)``) by the stepping engine.
-
-        Returns ``(X, Yout)`` with time on axis -2: ``(..., n_t, nx)`` and
-        ``(..., n_t, noutputs)``; failed rows hold NaN from their failure on
-        (see :func:`spherectl.sim.engine.run_engine`, used with the NumPy kernels).
-        """
-        from .engine import run_engine
-
-        x0 = np.asarray(x0, float)
-        single = x0.ndim == 1
-        res = run_engine(self, t, x0[None] if single else x0, record_states=record_states, compiled=False,
-                         qdot_max=np.inf, cos_margin=0.0)
-        X, Y = res.states, self.outputs_from_columns(res.recorded)
-        return (X[0] if single and X is not None else X), (Y[0] if single else Y)

@@ -78,6 +78,8 @@ class Kernel:
         Per-row state check of the block (0: fine).
     check_value(field, value, label), optional
         Extra constructor-equivalent checks of a new field value (the plant checks a ``ParamBatch``).
+    linear_standin(block, fit=0.1) -> system or None
+        Small-signal stand-in of ``block`` for linear analysis (None: linearise the block itself).
     """
 
     nstates = 0
@@ -173,6 +175,17 @@ class Kernel:
     def health_detail(self, x, code):
         """Index (within this block's states) of the state at fault for a :meth:`health` code, for reports."""
         return 0
+
+    def linear_standin(self, block, *, fit=0.1):
+        """The smooth system that linear analysis puts in place of ``block`` (whose kernel this is).
+
+        :func:`spherectl.analysis.smooth_part` calls it for every block; ``None``
+        (the default) keeps the block itself. Non-smooth kernels return a smooth
+        block with the same signal names: the ``sign`` switching law its ``sat``
+        form, a fuzzy equivalent its fitted plane (``fit``: the half-width of the
+        fitted square, as a fraction of the FIS universes).
+        """
+        return None
 
     def update_checked(self, t, x, u):
         """Sampled step ``(x_next, bad)`` that flags failing rows instead of raising.

@@ -111,3 +111,33 @@ def test_fuzzy_presets_smooth_parts_have_sane_margins(name):
     m = preset_margins(name)
     assert m["min_pm"] > 45.0 and m["min_gm_up"] > 2.0
     assert m["max_radius"] <= 1.0 + 1e-9  # no unstable closed-loop pole at any default orientation
+
+
+def test_smooth_part_uses_each_kernels_linear_standin_hook():
+    # a block type defined here: smooth_part asks its kernel, it does not know the type
+    import dataclasses
+
+    import control
+
+    from spherectl.analysis.linear import fuzzy_plane, smooth_part
+    from spherectl.blocks import Kernel, make_block
+
+    @dataclasses.dataclass(frozen=True)
+    class Cubic(Kernel):
+        g: float = 2.0
+
+        def output(self, t, x, u):
+            return self.g * u ** 3
+
+        def linear_standin(self, block, *, fit=0.1):
+            return control.ss([], [], [], 0.5 * np.eye(3), inputs=list(block.input_labels),
+                              outputs=list(block.output_labels), name=block.name)
+
+    blk = make_block(Cubic(), inputs=["S"], outputs=["tau_sw"], name="switching")
+    ctrl = sc.controller("smc", dt=0)
+    ctrl = sc.Controller("custom", tuple(blk if b.name == "switching" else b for b in ctrl.blocks), {}, ctrl.dt)
+    sm = smooth_part(ctrl)
+    np.testing.assert_array_equal(sm.block("switching").D, 0.5 * np.eye(3))
+    assert sm.block("surface") is ctrl.block("surface")  # smooth kernels keep their block (hook returns None)
+    with pytest.raises(TypeError, match="fuzzy equivalent"):
+        fuzzy_plane(blk)

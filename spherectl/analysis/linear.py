@@ -272,43 +272,11 @@ def fuzzy_plane(block, *, fit=0.1, n=21):
     (Kp, Kd) : ndarray, shape (3,) each
         N m/rad and N m s/rad.
     """
-    k = block.kernel
-    ranges = getattr(k, "fis", None)
-    if ranges is not None:
-        (e_lo, e_hi), (d_lo, d_hi) = k.fis.input_ranges
-    else:
-        (e_lo, e_hi), (d_lo, d_hi) = k.e_range, k.d_range
-    g = np.linspace(-fit, fit, n)
-    a, b = np.meshgrid(g, g, indexing="ij")
-    xe = a.reshape(-1, 1) * max(abs(e_lo), abs(e_hi)) / k.k_e
-    xd = b.reshape(-1, 1) * max(abs(d_lo), abs(d_hi)) / k.k_d
-    u = np.concatenate([xe, xd] + ([np.zeros_like(xe)] if block.ninputs == 9 else []), axis=1)
-    x = np.broadcast_to(k.initial_state(), (u.shape[0], k.nstates))
-    tau = k.output(0.0, x, u)
-    Kp, Kd = np.zeros(3), np.zeros(3)
-    for j in range(3):
-        A = np.stack([xe[:, j], xd[:, j]], 1)
-        Kp[j], Kd[j] = np.linalg.lstsq(A, tau[:, j], rcond=None)[0]
-    return Kp, Kd
-
-
-def _linear_equivalent(block, fit):
-    """LTI stand-in of a fuzzy equivalent: ``Kp e + Kd edot`` (+ the centre-rule integrator ``gamma S``)."""
-    k = block.kernel
-    Kp, Kd = fuzzy_plane(block, fit=fit)
-    dt = 0 if block.dt in (0, None) else block.dt
-    ins = list(block.input_labels)
-    D = np.hstack([np.diag(Kp), np.diag(Kd)])
-    if block.ninputs == 9:  # adaptive: at e = edot = 0 only the centre rule fires, theta_c' = gamma S - sigma theta_c
-        gam, sig = np.asarray(k.gamma, float), np.asarray(k.sigma, float)
-        A = np.diag(-sig) if not dt else np.diag(1.0 - dt * sig)
-        B = np.hstack([np.zeros((3, 6)), np.diag(gam if not dt else dt * gam)])
-        C = np.eye(3)
-        D = np.hstack([D, np.zeros((3, 3))])
-        return control.ss(A, B, C, D, dt=dt, inputs=ins, outputs=list(block.output_labels),
-                          states=[f"theta_c[{j}]" for j in range(3)], name=block.name)
-    return control.ss(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((3, 0)), D, dt=dt, inputs=ins,
-                      outputs=list(block.output_labels), name=block.name)
+    plane = getattr(getattr(block, "kernel", None), "small_signal_plane", None)
+    if plane is None:
+        raise TypeError(f"block must be a fuzzy equivalent block (its kernel has small_signal_plane), got "
+                        f"{type(block).__name__} {getattr(block, 'name', '')!r}")
+    return plane(fit=fit, n=n)
 
 
 def smooth_part(controller, *, fit=0.1):
@@ -319,27 +287,23 @@ def smooth_part(controller, *, fit=0.1):
     one plus its centre-rule integrator ``theta_c' = gamma S`` (at ``e = edot = 0``
     only the Z/Z rule fires, so the other 48 consequents of each axis do not move
     in the linearisation). The result is what :func:`loop_transfer` can linearise.
+    Each block's kernel says what stands in for it
+    (:meth:`spherectl.blocks.Kernel.linear_standin`; None keeps the block), so a
+    new non-smooth block gives its own stand-in without an edit here.
 
     Returns
     -------
     Controller
     """
     from ..controllers import Controller
-    from ..controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel
-    from ..controllers.fuzzy_equivalent import FuzzyEquivalentKernel
-    from ..controllers.switching import SwitchingKernel, switching_law
 
     if not isinstance(controller, Controller):
         raise TypeError(f"controller must be a Controller, got {type(controller).__name__}")
     blocks = []
     for b in controller.blocks:
-        k = getattr(b, "kernel", None)
-        if isinstance(k, (FuzzyEquivalentKernel, AdaptiveFuzzyEquivalentKernel)):
-            b = _linear_equivalent(b, fit)
-        elif isinstance(k, SwitchingKernel) and k.law == "sign":
-            b = switching_law(k.K, law="sat", phi=k.phi, Kv=k.Kv, input=b.input_labels[0].split("[")[0],
-                              name=b.name, dt=0 if b.dt in (0, None) else b.dt)
-        blocks.append(b)
+        k = getattr(b, "kernel", None)  # each kernel says what stands in for its block (Kernel.linear_standin)
+        standin = k.linear_standin(b, fit=fit) if k is not None else None
+        blocks.append(b if standin is None else standin)
     return Controller(f"smooth part of {controller.name}", tuple(blocks), {}, controller.dt)
 
 

@@ -195,6 +195,19 @@ class AdaptiveFuzzyEquivalentKernel(Kernel):
         blocked = ((th >= hi) & (rate > 0)) | ((th <= lo) & (rate < 0))
         return np.where(blocked, 0.0, rate).reshape(x.shape)
 
+    def small_signal_plane(self, *, fit=0.1, n=21):
+        """``(Kp, Kd)`` of the output at the initial ``theta``, ``S = 0`` (see ``analysis.fuzzy_plane``)."""
+        from ._standin import plane_fit
+
+        return plane_fit(self, (self.e_range, self.d_range), 3, fit=fit, n=n)
+
+    def linear_standin(self, block, *, fit=0.1):
+        """The fitted plane plus the centre-rule integrator: at ``e = edot = 0`` only the centre rule fires,
+        ``theta_c' = gamma S - sigma theta_c`` (the other consequents do not move in the linearisation)."""
+        from ._standin import plane_block
+
+        return plane_block(block, *self.small_signal_plane(fit=fit), gamma=self.gamma, sigma=self.sigma)
+
 
 def adaptive_fuzzy_equivalent(fis=None, *, scaling=None, e_max=None, edot_max=None, lam=None, tau_max=None,
                               gamma=1.0, theta_bound=3.0, leakage=0.0, dead_zone=0.0, edot="edot",

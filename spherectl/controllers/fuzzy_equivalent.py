@@ -35,6 +35,18 @@ class FuzzyEquivalentKernel(Kernel):
         e, edot = split(u, 3, 3)
         return self.k_u * np.asarray(self.fis(self.k_e * e, self.k_d * edot), dtype=float)
 
+    def small_signal_plane(self, *, fit=0.1, n=21):
+        """``(Kp, Kd)``: the least-squares plane of the output over the FIS universes (see ``analysis.fuzzy_plane``)."""
+        from ._standin import plane_fit
+
+        return plane_fit(self, self.fis.input_ranges, 0, fit=fit, n=n)
+
+    def linear_standin(self, block, *, fit=0.1):
+        """The fitted plane ``Kp e + Kd edot`` (a static ``control.StateSpace``)."""
+        from ._standin import plane_block
+
+        return plane_block(block, *self.small_signal_plane(fit=fit))
+
 
 def fuzzy_gains(fis, e_max, edot_max, tau_max):
     """Scaling gains that map ``|e| = e_max``, ``|edot| = edot_max`` to the FIS universe edges

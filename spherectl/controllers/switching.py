@@ -51,6 +51,13 @@ class SwitchingKernel(Kernel):
     def output(self, t, x, u):
         return self.K * switching_function(u, self.law, self.phi) + self.Kv * u
 
+    def linear_standin(self, block, *, fit=0.1):
+        """``sign`` becomes ``sat`` with the same ``K``, ``phi`` and ``Kv`` (smooth laws stay: None)."""
+        if self.law != "sign":
+            return None
+        return switching_law(self.K, law="sat", phi=self.phi, Kv=self.Kv, input=block.input_labels[0].split("[")[0],
+                             name=block.name, dt=0 if block.dt in (0, None) else block.dt)
+
 
 def switching_law(K, *, law="sign", phi=0.05, Kv=0.0, input="S", name="switching", dt=0):
     """Switching-term block: input ``S``, output ``tau_sw = K psi(S) + Kv S``.

@@ -20,3 +20,19 @@ def test_tuning_noise_power_equals_the_experiments_reference_torque_power():
     want = noise_power_for_fraction(reference_torque(Scenario("noise", "smc")), NOISE_FRACTION,
                                     sample_time=NOISE_SAMPLE_TIME)
     np.testing.assert_array_equal(_noise_power(), want)
+
+
+def test_register_preset_shows_in_sc_presets_everywhere():
+    from spherectl.controllers import presets
+
+    before = tuple(sc.PRESETS)
+    names = (sc.PRESETS, sc.controllers.PRESETS, presets.PRESETS)
+    presets.register_preset("layering-test", presets.BUILDERS["smc"], presets.DEFAULT_GAINS["smc"])
+    try:
+        for p in names:  # the objects imported before the registration see it
+            assert "layering-test" in p and tuple(p) == before + ("layering-test",) and len(p) == len(before) + 1
+        assert sc.controller("layering-test").name == "layering-test"
+    finally:
+        presets.unregister_preset("layering-test")
+    assert sc.PRESETS == before and "layering-test" not in sc.PRESETS
+    assert [] not in sc.PRESETS and repr(sc.PRESETS) == repr(before)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import numbers
 import warnings
+from collections.abc import Sequence
 
 from .adaptive import adaptive_switching
 from .adaptive_fuzzy import adaptive_fuzzy_equivalent
@@ -172,7 +173,54 @@ HAND_GAINS = {k: dict(v) for k, v in DEFAULT_GAINS.items()}
 # replace the hand-set ones for every preset the file marks final; spherectl.data.gains_source(name)
 # tells where a preset's defaults came from (budget, seed, objective, version of the tuning run).
 apply_tuned_gains(DEFAULT_GAINS)
-PRESETS = tuple(DEFAULT_GAINS)
+
+
+class PresetNames(Sequence):
+    """The preset names as a live, read-only sequence (``spherectl.PRESETS``).
+
+    It is never rebound: it reads :data:`DEFAULT_GAINS` on every use, so a preset added by
+    :func:`register_preset` shows in ``sc.PRESETS`` (and in every module that imported it)
+    at once. Compares equal to the tuple of the same names.
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> from spherectl.controllers import presets
+    >>> presets.register_preset("smc-copy", presets.BUILDERS["smc"], presets.DEFAULT_GAINS["smc"])
+    >>> "smc-copy" in sc.PRESETS, sc.PRESETS[-1], len(sc.PRESETS) == len(presets.DEFAULT_GAINS)
+    (True, 'smc-copy', True)
+    >>> presets.unregister_preset("smc-copy")
+    >>> "smc-copy" in sc.PRESETS
+    False
+    """
+
+    __slots__ = ()
+
+    def __getitem__(self, i):
+        return tuple(DEFAULT_GAINS)[i]
+
+    def __len__(self):
+        return len(DEFAULT_GAINS)
+
+    def __iter__(self):
+        return iter(tuple(DEFAULT_GAINS))
+
+    def __contains__(self, name):
+        return isinstance(name, str) and name in DEFAULT_GAINS
+
+    def __eq__(self, other):
+        if isinstance(other, (PresetNames, tuple, list)):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(tuple(self))
+
+
+#: The preset names, live (:class:`PresetNames`): ``register_preset`` / ``unregister_preset`` show through it.
+PRESETS = PresetNames()
 
 
 def register_preset(name, builder, defaults):
@@ -186,22 +234,18 @@ def register_preset(name, builder, defaults):
     40.0
     >>> presets.unregister_preset("smc-fast")
     """
-    global PRESETS
     if not isinstance(name, str) or not name:
         raise TypeError(f"preset name must be a non-empty str, got {name!r}")
     if not callable(builder):
         raise TypeError("builder must be callable as builder(gains, nominal_params, dt)")
     BUILDERS[name] = builder
     DEFAULT_GAINS[name] = dict(defaults)
-    PRESETS = tuple(DEFAULT_GAINS)
 
 
 def unregister_preset(name):
     """Remove a preset added by :func:`register_preset`."""
-    global PRESETS
     BUILDERS.pop(name)
     DEFAULT_GAINS.pop(name)
-    PRESETS = tuple(DEFAULT_GAINS)
 
 
 @dataclasses.dataclass(frozen=True)

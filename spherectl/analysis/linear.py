@@ -10,7 +10,7 @@ import control
 import numpy as np
 
 from ..loops import check_loop, loop_blocks
-from ..sim.simulate import initial_state
+from ..sim.initial import initial_state
 
 __all__ = ["linearize_loop", "closed_loop_poles", "loop_transfer", "axis_margins", "pole_scan", "hold_reference",
            "smooth_part", "fuzzy_plane", "preset_margins", "DEFAULT_ORIENTATIONS"]

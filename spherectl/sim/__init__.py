@@ -8,7 +8,8 @@ from .engine import REASONS, EngineResult, run_engine, run_sampled
 from .fused import FusedLoop, UnsupportedBlock
 from .metrics_stream import METRIC_NAMES, StreamingMetrics
 from .scenarios import batched_kernels, normalise_scenarios, param_kernels, scenario_count, take_scenarios
-from .simulate import METHODS, SimulationResult, initial_state, initial_states, simulate, time_grid
+from .initial import initial_state, initial_states
+from .simulate import METHODS, SimulationResult, simulate, time_grid
 from .fingerprint import loop_fingerprint
 from .studies import StudyChunkWarning, Table, monte_carlo, run_study, sweep
 from .stack import stack_loops

@@ -30,7 +30,8 @@ from .fused import FusedLoop
 from .metrics_stream import DEFAULT_CHATTER_CUTOFF, StreamingMetrics
 from .scenarios import (batched_kernels, is_state_key, normalise_scenarios, scenario_count, take_scenarios)
 from ..loops import check_loop
-from .simulate import check_memory, initial_states, time_grid
+from .initial import initial_states
+from .simulate import check_memory, time_grid
 
 __all__ = ["run_batch", "BatchResult", "take_scenarios", "scenario_count", "batched_kernels", "progress_bar",
            "normalise_scenarios"]

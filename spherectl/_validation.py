@@ -321,3 +321,27 @@ def check_field(value, name, rule):
         first = arr[bad].flat[0]
         raise ValueError(f"{name} must be {what}, got {first!r}")
     return arr
+
+
+def check_health_limits(qdot_max, cos_margin):
+    """Validated ``(qdot_max, cos_margin)`` of a plant's health check: ``qdot_max > 0`` (``inf``: no limit),
+    ``0 <= cos_margin < 1``.
+
+    Examples
+    --------
+    >>> check_health_limits(1e3, 0.01)
+    (1000.0, 0.01)
+    >>> check_health_limits(1e3, 1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: cos_margin must be in [0, 1), got 1.0
+    """
+    for v, name in ((qdot_max, "qdot_max"), (cos_margin, "cos_margin")):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name} must be a real number, got {type(v).__name__}")
+    qdot_max, cos_margin = float(qdot_max), float(cos_margin)
+    if not qdot_max > 0:
+        raise ValueError(f"qdot_max must be > 0 rad/s (inf for no limit), got {qdot_max}")
+    if not 0 <= cos_margin < 1:
+        raise ValueError(f"cos_margin must be in [0, 1), got {cos_margin}")
+    return qdot_max, cos_margin

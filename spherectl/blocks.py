@@ -74,8 +74,10 @@ class Kernel:
         State derivative (continuous blocks) or next state (``dt > 0``).
     update_checked(t, x, u) -> (x_next, bad)
         Sampled step that flags failing rows instead of raising.
-    health(x, qdot_max, cos_margin) -> codes
-        Per-row state check of the block (0: fine).
+    health(x) -> codes
+        Per-row state check of the block (0: fine), against the kernel's own limits.
+    health_limits() -> (qdot_max, cos_margin) or None
+        The limits :meth:`health` checks, for the compiled step (None: no check).
     check_value(field, value, label), optional
         Extra constructor-equivalent checks of a new field value (the plant checks a ``ParamBatch``).
     linear_standin(block, fit=0.1) -> system or None
@@ -163,13 +165,19 @@ class Kernel:
         """State at rest for a constant input ``u`` (e.g. a derivative filter with zero output)."""
         raise NotImplementedError
 
-    def health(self, x, qdot_max=np.inf, cos_margin=0.0):
+    def health(self, x, qdot_max=None, cos_margin=None):
         """Per-row failure codes of the state ``x`` (shape ``x.shape[:-1]``, int8; 0: fine).
 
         The engine itself flags non-finite states (code 1); kernels add their
-        own limits (the plant: 2 ``|qdot| > qdot_max``, 3 ``|cos beta| < cos_margin``).
-        Returns ``None`` when the kernel has nothing to check.
+        own limits, held as their fields (the plant: 2 ``|qdot| > qdot_max``, 3
+        ``|cos beta| < cos_margin``); ``qdot_max``/``cos_margin`` given here override
+        them (the deprecated engine arguments). Returns ``None`` when the kernel has nothing to check.
         """
+        return None
+
+    def health_limits(self):
+        """``(qdot_max, cos_margin)`` that :meth:`health` checks (what the compiled step passes to the
+        twin's check), or None for a kernel without a health check."""
         return None
 
     def health_detail(self, x, code):

@@ -36,3 +36,54 @@ def test_register_preset_shows_in_sc_presets_everywhere():
         presets.unregister_preset("layering-test")
     assert sc.PRESETS == before and "layering-test" not in sc.PRESETS
     assert [] not in sc.PRESETS and repr(sc.PRESETS) == repr(before)
+
+
+def _kicked_loop(**plant):
+    dt = 1e-3
+    return sc.closed_loop(sc.spherical_motor(dt=dt, **plant), sc.references.circle(0.3, 4.0, dt=dt),
+                          sc.controller("smc", dt=dt, K=1e3))
+
+
+def _first_fast_step(limit):
+    """Time of the first recorded state with max |qdot| > limit, from a run without limits (the truth)."""
+    r = sc.simulate(_kicked_loop(qdot_max=np.inf, cos_margin=0.0), 0.05, on_fail="return", method="fused")
+    qdot = r.states[[r.state_labels.index(f"motor_{a}_dot") for a in ("alpha", "beta", "gamma")]]
+    k = int(np.argmax(np.abs(qdot).max(axis=0) > limit))
+    assert k > 0
+    return r.time[k]
+
+
+def test_health_limits_are_plant_fields_on_numpy_and_compiled_paths():
+    import pytest
+
+    want = _first_fast_step(50.0)
+    loop = _kicked_loop(qdot_max=50.0)
+    assert {s.name: s.kernel.health_limits() for s in loop.syslist}["motor"] == (50.0, 1e-2)
+    for compiled in (False, "auto"):
+        r = sc.run_batch(loop, 0.05, n=1, compiled=compiled, metrics=False)
+        assert (r.status[0], r.reason[0]) == ("failed", "qdot limit")
+        assert r.t_fail[0] == pytest.approx(want, abs=1e-12)
+    solo = sc.simulate(loop, 0.05, on_fail="return")
+    assert solo.reason == "qdot limit" and solo.t_fail == pytest.approx(want, abs=1e-12)
+    assert solo.method == ("compiled" if sc.sim.numba_available() else "fused")  # the compiled step got the limit
+    # the same plant field through the one params resolver; a batch cannot vary it
+    r = sc.simulate(_kicked_loop(), 0.05, on_fail="return", params={"motor.qdot_max": 50.0})
+    assert r.t_fail == pytest.approx(want, abs=1e-12)
+    with pytest.raises(ValueError, match="motor.qdot_max cannot vary over a batch"):
+        sc.run_batch(_kicked_loop(), 0.05, {"motor.qdot_max": [50.0, 60.0]})
+    with pytest.raises(ValueError, match="qdot_max must be > 0"):
+        sc.spherical_motor(qdot_max=0.0)
+    with pytest.raises(ValueError, match="cos_margin must be in"):
+        sc.spherical_motor(cos_margin=1.0)
+
+
+def test_old_engine_arguments_warn_and_still_override_the_plant():
+    import pytest
+
+    want = _first_fast_step(50.0)
+    with pytest.warns(DeprecationWarning, match="spherical_motor"):
+        r = sc.simulate(_kicked_loop(), 0.05, on_fail="return", qdot_max=50.0)
+    assert r.reason == "qdot limit" and r.t_fail == pytest.approx(want, abs=1e-12)
+    with pytest.warns(DeprecationWarning, match="plant fields"):
+        b = sc.run_batch(_kicked_loop(qdot_max=50.0), 0.05, n=1, qdot_max=np.inf, cos_margin=0.0, metrics=False)
+    assert b.reason[0] != "qdot limit"

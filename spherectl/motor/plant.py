@@ -9,7 +9,8 @@ import control
 import numpy as np
 
 from .._backend import use_numba
-from .._validation import SimulationError, SingularOrientationError, as_float_array, check_dt, check_field
+from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
+                           check_health_limits)
 from ..blocks import Kernel, make_block, signal_names
 from . import _numba_plant
 from .dynamics import _forward
@@ -20,6 +21,10 @@ __all__ = ["spherical_motor", "MotorKernel", "linearize_plant", "STATE_NAMES"]
 
 #: Largest angle magnitude (rad) a plant state may hold: beyond it sin/cos lose accuracy (about 1e-10).
 Q_MAX = 1e6
+#: Default health limits of the plant (:func:`spherical_motor`): a run whose ``|qdot|`` exceeds
+#: ``QDOT_MAX`` (rad/s) has diverged; one whose ``|cos beta|`` falls below ``COS_MARGIN`` met the singularity.
+QDOT_MAX = 1e3
+COS_MARGIN = 1e-2
 
 STATE_NAMES = ["alpha", "beta", "gamma", "alpha_dot", "beta_dot", "gamma_dot"]
 
@@ -31,6 +36,7 @@ class MotorKernel(Kernel):
     Continuous (``dt == 0``): ``update`` returns ``(qdot, qdd)``. Sampled
     (``dt > 0``): ``update`` returns the state after one zero-order-hold
     step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
+    ``qdot_max`` and ``cos_margin`` are the plant's health limits (:meth:`health`).
     """
 
     params: Any  # MotorParams or ParamBatch
@@ -38,14 +44,20 @@ class MotorKernel(Kernel):
     substeps: int = 1
     disturbance: bool = False
     tol: float = SINGULAR_COS
+    qdot_max: float = QDOT_MAX
+    cos_margin: float = COS_MARGIN
 
     nstates = 6
     feedthrough = False
-    unbatchable = ("dt", "substeps", "disturbance", "tol")
+    unbatchable = ("dt", "substeps", "disturbance", "tol", "qdot_max", "cos_margin")
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):
-        """Constructor-equivalent checks of a new ``params`` value (MotorParams or ParamBatch)."""
+        """Constructor-equivalent checks of a new ``params`` value (MotorParams or ParamBatch) or health limit."""
+        if field == "qdot_max":
+            check_health_limits(value, 0.0)
+        elif field == "cos_margin":
+            check_health_limits(np.inf, value)
         if field != "params":
             return
         if isinstance(value, MotorParams):
@@ -71,10 +83,16 @@ class MotorKernel(Kernel):
     def torque(self, u):
         return u[..., :3] + u[..., 3:6] if self.disturbance else u[..., :3]
 
-    def health(self, x, qdot_max=np.inf, cos_margin=0.0):
+    def health_limits(self):
+        """``(qdot_max, cos_margin)``: the limits :meth:`health` checks (the compiled step checks the same)."""
+        return float(self.qdot_max), float(self.cos_margin)
+
+    def health(self, x, qdot_max=None, cos_margin=None):
         """Codes 2 (``|qdot| > qdot_max``), 3 (``|cos beta| < cos_margin``), 5 (``|q| > Q_MAX``: angles
         so large that ``sin``/``cos`` lose their accuracy); 0 fine (None: every row fine). NaN rows are left
-        to the engine (code 1)."""
+        to the engine (code 1). The limits are the kernel's fields unless given (a deprecated override)."""
+        qdot_max = self.qdot_max if qdot_max is None else qdot_max
+        cos_margin = self.cos_margin if cos_margin is None else cos_margin
         x = np.asarray(x, float)
         if x.ndim == 2 and x.shape[0] == 1:  # one scenario: plain floats are 10x cheaper than array ops
             r = x[0].tolist()
@@ -187,7 +205,8 @@ class MotorKernel(Kernel):
         return np.array(x, dtype=float, copy=True)
 
 
-def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None):
+def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None, qdot_max=QDOT_MAX,
+                    cos_margin=COS_MARGIN):
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
 
     States ``alpha, beta, gamma, alpha_dot, beta_dot, gamma_dot``; inputs
@@ -212,6 +231,14 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
         RK4 steps per sample when ``dt > 0``; default ``ceil(dt / 1 ms)``, so
         each RK4 step spans at most 1 ms (at ``dt = 1 ms`` a torque-free
         rotor then keeps its energy to about 1e-12 over 10 s).
+    qdot_max : float
+        Health limit (rad/s, ``> 0``, ``inf`` for none): a sampled run whose ``|qdot|``
+        exceeds it has diverged (status ``"failed"``, reason ``"qdot limit"``).
+    cos_margin : float
+        Health limit in ``[0, 1)``: a run whose ``|cos beta|`` falls below it met the
+        Euler singularity (reason ``"singular"``). Both are checked on every state
+        before the plant steps, by the NumPy and the compiled engine alike (they were
+        ``simulate``/``run_batch`` arguments; those still work, deprecated).
 
     Examples
     --------
@@ -236,7 +263,9 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
         substeps = max(1, int(np.ceil(dt / 1e-3 - 1e-9))) if dt else 1
     if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
         raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
-    kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance))
+    qdot_max, cos_margin = check_health_limits(qdot_max, cos_margin)
+    kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance),
+                         qdot_max=qdot_max, cos_margin=cos_margin)
     inputs = ["tau", "d"] if disturbance else ["tau"]
     return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)
 

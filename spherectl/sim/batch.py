@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-from .engine import check_limits, run_engine
+from .engine import deprecated_limits, run_engine
 from .fused import FusedLoop
 from .metrics_stream import DEFAULT_CHATTER_CUTOFF, StreamingMetrics
 from .scenarios import (batched_kernels, is_state_key, normalise_scenarios, scenario_count, take_scenarios)
@@ -162,7 +162,7 @@ _progress = progress_bar  # private alias kept for sim/studies.py (owned elsewhe
 
 
 def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_start=None, cutoff=DEFAULT_CHATTER_CUTOFF, hf=True,
-              qdot_max=1e3, cos_margin=1e-2, precompute=True, progress=None, compiled="auto"):
+              qdot_max=None, cos_margin=None, precompute=True, progress=None, compiled="auto"):
     """Simulate ``N`` scenarios of a sampled loop at once.
 
     Parameters
@@ -184,11 +184,11 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     t_start, cutoff, hf
         Metric window start, chattering cutoff (Hz) and whether to compute
         the HF power fraction (see :class:`~spherectl.sim.metrics_stream.StreamingMetrics`).
-    qdot_max : float
-        A run whose ``|qdot|`` exceeds this (rad/s) is stopped as diverged.
-    cos_margin : float
-        A run whose ``|cos beta|`` falls below this is stopped as singular
-        (before the plant kernel's own check, ``1e-6``, would raise).
+    qdot_max, cos_margin : float, optional
+        Deprecated (``DeprecationWarning``): the health limits are plant fields,
+        :func:`spherectl.spherical_motor` ``(qdot_max=..., cos_margin=...)`` (a run whose
+        ``|qdot|`` exceeds ``qdot_max`` is stopped as diverged, one whose ``|cos beta|``
+        falls below ``cos_margin`` as singular). Given here, they override the plant's.
     precompute : bool
         Evaluate source blocks per block of time steps (:class:`FusedLoop`).
     progress : bool or None
@@ -214,7 +214,7 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     if loop.dt in (0, None, True):
         raise ValueError("run_batch needs a sampled loop (every block with dt > 0)")
     check_loop(loop)
-    qdot_max, cos_margin = check_limits(qdot_max, cos_margin)
+    qdot_max, cos_margin = deprecated_limits(qdot_max, cos_margin, "run_batch")
     scen = normalise_scenarios(scenarios)
     N = scenario_count(scen, n)
     t = time_grid(loop, T)

@@ -38,6 +38,7 @@ import warnings
 import numpy as np
 
 from .._backend import use_numba
+from .._validation import check_health_limits
 from ..blocks import Kernel
 
 try:  # the compiled whole-loop step (issue 16); optional until it lands
@@ -100,12 +101,13 @@ class EngineResult:
         return out
 
 
-def compiled_loop(fl, *, qdot_max=1e3, cos_margin=1e-2):
+def compiled_loop(fl, *, qdot_max=None, cos_margin=None):
     """The compiled loop step of ``fl`` (``CompiledLoop``), or ``(None, reason)`` when it cannot run.
 
     Returns ``(compiled, reason)``; ``compiled`` is None when the compiled
     package is absent, numba is off (:func:`spherectl.set_backend`) or a block
-    has no numba twin.
+    has no numba twin. The health limits are the blocks' own
+    (:meth:`FusedLoop.health_limits`) unless overridden.
     """
     if compile_loop is None:
         return None, "the compiled loop step (spherectl.sim.compiled) is not installed"
@@ -118,16 +120,21 @@ def compiled_loop(fl, *, qdot_max=1e3, cos_margin=1e-2):
 
 
 def check_limits(qdot_max, cos_margin):
-    """Validated ``(qdot_max, cos_margin)``: ``qdot_max > 0`` (``inf``: no limit), ``0 <= cos_margin < 1``."""
-    for v, name in ((qdot_max, "qdot_max"), (cos_margin, "cos_margin")):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name} must be a real number, got {type(v).__name__}")
-    qdot_max, cos_margin = float(qdot_max), float(cos_margin)
-    if not qdot_max > 0:
-        raise ValueError(f"qdot_max must be > 0 rad/s (inf for no limit), got {qdot_max}")
-    if not 0 <= cos_margin < 1:
-        raise ValueError(f"cos_margin must be in [0, 1), got {cos_margin}")
-    return qdot_max, cos_margin
+    """Validated health-limit overrides ``(qdot_max, cos_margin)``: ``qdot_max > 0`` (``inf``: no limit),
+    ``0 <= cos_margin < 1``; ``None`` (kept) means the blocks' own limits (the plant's fields,
+    :func:`spherectl.spherical_motor`)."""
+    q = None if qdot_max is None else check_health_limits(qdot_max, 0.0)[0]
+    c = None if cos_margin is None else check_health_limits(np.inf, cos_margin)[1]
+    return q, c
+
+
+def deprecated_limits(qdot_max, cos_margin, where, stacklevel=3):
+    """Warn (``DeprecationWarning``) when ``where`` was given the old engine arguments; return them validated."""
+    if qdot_max is not None or cos_margin is not None:
+        warnings.warn(f"{where}(qdot_max=..., cos_margin=...) is deprecated: the health limits are plant fields, "
+                      "spherical_motor(qdot_max=..., cos_margin=...) (the values given here still override them)",
+                      DeprecationWarning, stacklevel=stacklevel)
+    return check_limits(qdot_max, cos_margin)
 
 
 class _Run:
@@ -197,8 +204,8 @@ class _Run:
         self.fail(r, 4, k)
 
 
-def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, consume=None, qdot_max=1e3,
-               cos_margin=1e-2, compiled="auto", row_loop=None, progress=None):
+def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, consume=None, qdot_max=None,
+               cos_margin=None, compiled="auto", row_loop=None, progress=None):
     """Step ``N`` scenarios of the sampled fused loop ``fl`` on the time grid ``t`` from ``x0`` ``(N, nx)``.
 
     Parameters
@@ -218,8 +225,9 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
     consume : callable, optional
         ``consume(k0, Yb)`` with ``Yb`` ``(N, nb, m)`` per time block (NaN for
         failed rows), e.g. streaming metrics.
-    qdot_max, cos_margin : float
-        Limits handed to the kernels' ``health`` hooks.
+    qdot_max, cos_margin : float, optional
+        Overrides of the blocks' health limits (default: their own, the plant's
+        ``qdot_max``/``cos_margin`` fields; :meth:`~spherectl.blocks.Kernel.health_limits`).
     compiled : "auto", bool or CompiledLoop
         ``"auto"``: the compiled loop step when it can run; ``False``: NumPy.
     row_loop : callable, optional

@@ -338,6 +338,14 @@ class FusedLoop:
             return []
         return [np.asarray(self.kernels[i].evaluate(t), float) for i in self.sources]
 
+    def health_limits(self):
+        """The one ``(qdot_max, cos_margin)`` of the blocks' health checks (:meth:`Kernel.health_limits`,
+        the plant's fields): ``(inf, 0.0)`` when no block checks, None when blocks hold different limits."""
+        lims = {lim for lim in (getattr(k, "health_limits", lambda: None)() for k in self.kernels) if lim is not None}
+        if not lims:
+            return (np.inf, 0.0)
+        return lims.pop() if len(lims) == 1 else None
+
     def source_block_length(self, batch=1):
         """Time-block length keeping the source buffer below :data:`SOURCE_BUFFER` floats."""
         width = sum(self.ys[i].stop - self.ys[i].start for i in self.sources) or 1

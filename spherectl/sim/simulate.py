@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from .._validation import SimulationError, as_float_array, check_positive
 from ..loops import check_loop
-from .engine import REASONS, check_limits, run_engine
+from .engine import REASONS, deprecated_limits, run_engine
 from .fused import FusedLoop, UnsupportedBlock
 from .initial import fused_for_state, initial_state, initial_states
 from .scenarios import param_kernels
@@ -93,17 +93,23 @@ def time_grid(loop, T, output_dt=None):
     return np.arange(int(round(n)) + 1) * step
 
 
-def check_start(fl, X0, what="x0", *, qdot_max=1e3, cos_margin=1e-2):
-    """Refuse initial states (``(N, nx)``) that fail the kernels' health checks (naming the block and state)."""
+def check_start(fl, X0, what="x0", *, qdot_max=None, cos_margin=None):
+    """Refuse initial states (``(N, nx)``) that fail the kernels' health checks (naming the block and state).
+
+    The limits are each block's own (the plant's ``qdot_max``/``cos_margin``) unless overridden here."""
     for i in fl.stateful:
-        h = fl.kernels[i].health(X0[:, fl.xs[i]], qdot_max, cos_margin)
+        k = fl.kernels[i]
+        h = k.health(X0[:, fl.xs[i]], qdot_max, cos_margin)
         if h is not None and np.any(h):
             r = int(np.flatnonzero(h)[0])
             c = int(h[r])
-            loc = fl.kernels[i].health_detail(X0[r, fl.xs[i]], c)
+            loc = k.health_detail(X0[r, fl.xs[i]], c)
             lab = fl.loop.state_labels[fl.xs[i].start + loc]
+            own = getattr(k, "health_limits", lambda: None)() or (None, None)
+            qm = own[0] if qdot_max is None else qdot_max
+            cm = own[1] if cos_margin is None else cos_margin
             raise ValueError(f"{what}: block {fl.names[i]!r} cannot start there ({REASONS.get(c, c)} on {lab} = "
-                             f"{X0[r, fl.xs[i].start + loc]!r}; qdot_max={qdot_max}, cos_margin={cos_margin})")
+                             f"{X0[r, fl.xs[i].start + loc]!r}; qdot_max={qm}, cos_margin={cm})")
 
 
 # ---------------------------------------------------------------- the result
@@ -175,7 +181,7 @@ def _first_nonfinite(loop, t, Y, X):
 # ---------------------------------------------------------------- simulate
 
 def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", output_dt=None, rtol=1e-7,
-             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=1e3, cos_margin=1e-2):
+             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=None, cos_margin=None):
     """Simulate a closed loop and return python-control's ``TimeResponseData``.
 
     Parameters
@@ -187,7 +193,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     x0, X0 : array_like or dict, optional
         Initial state (``X0`` is python-control's spelling; give one); see
         :func:`initial_state` (default: plant on the reference). Must be finite
-        and pass the blocks' checks (e.g. ``|qdot| <= qdot_max``).
+        and pass the blocks' checks (e.g. the plant's ``|qdot| <= qdot_max``).
     U : array_like, optional
         External inputs, for systems that have some (python-control's ``U``:
         a scalar or ``(ninputs, n_t)``); refused for loops without inputs.
@@ -212,10 +218,10 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
         (default) or return the result with ``status="failed"`` (outputs NaN
         from the failure on; ``reason``, ``t_fail``, ``block``, ``signal`` say
         what happened).
-    qdot_max, cos_margin : float
-        A sampled run whose ``|qdot|`` exceeds ``qdot_max`` (rad/s) has
-        diverged; one whose ``|cos beta|`` falls below ``cos_margin`` met the
-        Euler singularity (checked on every state before the plant steps).
+    qdot_max, cos_margin : float, optional
+        Deprecated (``DeprecationWarning``): the health limits are plant fields,
+        :func:`spherectl.spherical_motor` ``(qdot_max=..., cos_margin=...)``. Given
+        here, they still override the plant's for this run.
 
     Returns
     -------
@@ -259,7 +265,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
                          "or close the loop")
     if U is not None and not loop.ninputs:
         raise ValueError("U was given but the loop has no external inputs")
-    qdot_max, cos_margin = check_limits(qdot_max, cos_margin)
+    qdot_max, cos_margin = deprecated_limits(qdot_max, cos_margin, "simulate")
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""

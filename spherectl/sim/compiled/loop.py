@@ -178,7 +178,7 @@ class CompiledLoop:
         return None if sel is None else np.arange(self.ny)[sel]
 
 
-def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
+def compile_loop(fused, *, qdot_max=None, cos_margin=None):
     """Compile a sampled loop into one numba step function.
 
     Parameters
@@ -186,8 +186,9 @@ def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
     fused : FusedLoop or control.InterconnectedSystem
         The loop (kernels possibly stacked over ``N`` scenarios with
         :meth:`~spherectl.blocks.Kernel.batched`).
-    qdot_max, cos_margin : float
-        Health limits of :meth:`CompiledLoop.run_block` (rad/s; ``|cos beta|``).
+    qdot_max, cos_margin : float, optional
+        Health limits of :meth:`CompiledLoop.run_block` (rad/s; ``|cos beta|``); default the
+        blocks' own (the plant's fields, :meth:`~spherectl.sim.fused.FusedLoop.health_limits`).
 
     Returns
     -------
@@ -220,6 +221,13 @@ def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
     from .spec import loop_spec
 
     fl = _fused(fused)
+    if qdot_max is None or cos_margin is None:
+        own = fl.health_limits()
+        if own is None:
+            raise NotCompilable("the blocks hold different health limits (qdot_max, cos_margin); the compiled "
+                                "step checks one pair")
+        qdot_max = own[0] if qdot_max is None else qdot_max
+        cos_margin = own[1] if cos_margin is None else cos_margin
     spec = loop_spec(fl, _infer_n(fl))
     return CompiledLoop(fl, spec, qdot_max, cos_margin)
 
@@ -242,7 +250,7 @@ def _infer_n(fl):
     return sizes.pop() if sizes else 1
 
 
-def simulate_compiled(loop, t, x0, *, kernels=None, qdot_max=1e3, cos_margin=1e-2):
+def simulate_compiled(loop, t, x0, *, kernels=None, qdot_max=None, cos_margin=None):
     """Simulate a sampled loop with the compiled step on the time points ``t``.
 
     Parameters

@@ -25,6 +25,7 @@ __all__ = [
     "SingularOrientationError",
     "SimulationError",
     "check_field",
+    "as_field",
     "FIELD_RULES",
 ]
 
@@ -282,7 +283,7 @@ class SimulationError(RuntimeError):
 
 
 #: Field rules understood by :func:`check_field` (and kernels' ``constraints`` tables).
-FIELD_RULES = ("finite", "positive", "nonnegative", "positive_inf")
+FIELD_RULES = ("finite", "positive", "nonnegative", "positive_inf", "dt")
 
 
 def check_field(value, name, rule):
@@ -315,9 +316,45 @@ def check_field(value, name, rule):
     elif rule == "positive_inf":
         bad = ~(arr > 0)
         what = "> 0 (inf for no limit)"
+    elif rule == "dt":
+        bad |= ~(arr >= 0)
+        what = "0 (continuous) or a positive finite sample time in seconds"
     else:
         what = "finite"
     if np.any(bad):
         first = arr[bad].flat[0]
         raise ValueError(f"{name} must be {what}, got {first!r}")
     return arr
+
+
+def as_field(value, name, rule=None, *, axis=False):
+    """A declared kernel field's value, coerced and checked (see :func:`spherectl.blocks.param`).
+
+    ``axis``: per-axis, a scalar becomes shape ``(3,)`` and a stack keeps its
+    ``(..., 3)`` shape; otherwise a 0-d value becomes a Python ``float`` and a
+    stack over a batch stays an array. ``rule`` (one of :data:`FIELD_RULES`)
+    is checked on every entry; with no rule a non-axis value is returned unchanged.
+
+    Examples
+    --------
+    >>> as_field(2.0, "k", "positive", axis=True).tolist()
+    [2.0, 2.0, 2.0]
+    >>> as_field([[1.0, 2.0, 3.0], [1.0, 1.0, 1.0]], "k", "positive", axis=True).shape
+    (2, 3)
+    >>> as_field(-1e-3, "dt", "dt")
+    Traceback (most recent call last):
+    ...
+    ValueError: dt must be 0 (continuous) or a positive finite sample time in seconds, got -0.001
+    """
+    if not axis and rule is None:
+        return value
+    if rule == "dt" and np.ndim(value) == 0 and isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be 0 (continuous) or a positive sample time in seconds, got {value!r}")
+    arr = check_field(value, name, rule) if rule is not None else as_float_array(value, name, allow_nonfinite=True)
+    if axis:
+        if arr.ndim == 0:
+            return np.full(3, float(arr))
+        if arr.shape[-1] != 3:
+            raise ValueError(f"{name} must be a scalar or have 3 entries (one per axis), got shape {arr.shape}")
+        return np.array(arr, dtype=float)
+    return float(arr) if arr.ndim == 0 else np.array(arr, dtype=float)

@@ -23,9 +23,103 @@ import dataclasses
 import control
 import numpy as np
 
-from ._validation import check_dt, check_field, check_name
+from ._validation import as_field, check_dt, check_field, check_name
 
-__all__ = ["Kernel", "KernelSystem", "make_block", "signal_names", "kernel_param_fields"]
+__all__ = ["Kernel", "KernelSystem", "make_block", "signal_names", "kernel_param_fields", "param", "port", "Port",
+           "ParamSpec"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """What :func:`param` declares about a kernel field (kept in the dataclass field's metadata).
+
+    Attributes
+    ----------
+    axis : bool
+        Per-axis field: stored as shape ``(3,)`` (a scalar is broadcast), ``(N, 3)`` when batched.
+    rule : str or None
+        A rule of :func:`spherectl._validation.check_field` (``"positive"``, ``"nonnegative"``,
+        ``"finite"``, ``"positive_inf"``, ``"dt"``), checked on every value the field takes.
+    static : bool
+        One value for a whole batch (a sample time): batches refuse per-row values.
+    structural : bool
+        Shapes the block (a law name, a count): neither batches nor ``params`` may change it.
+    shared : str or None
+        Loop-wide parameter name this field holds (``"lam"``), see :attr:`Kernel.shared`.
+    choices : tuple or None
+        Allowed values of a structural field.
+    doc : str
+    """
+
+    axis: bool = False
+    rule: str = None
+    static: bool = False
+    structural: bool = False
+    shared: str = None
+    choices: tuple = None
+    doc: str = ""
+
+
+_META = "spherectl"
+
+
+def param(*, axis=False, rule=None, default=dataclasses.MISSING, static=False, structural=False, shared=None,
+          choices=None, doc=""):
+    """Declare a kernel field: a ``dataclasses.field`` carrying a :class:`ParamSpec`.
+
+    The declaration is the one source of the field's validation: the kernel's
+    constructor, :meth:`Kernel.batched`, :meth:`Kernel.with_fields` (python-control
+    ``params``, :func:`spherectl.simulate` ``params``, batches, sweeps) all
+    check values against it. Per-axis fields are coerced to shape ``(3,)``
+    (``(N, 3)`` stacked over a batch), scalar fields to ``float``.
+
+    Examples
+    --------
+    >>> import dataclasses, numpy as np
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Gain(Kernel):
+    ...     k: np.ndarray = param(axis=True, rule="positive")
+    ...     inputs, outputs = (port("e"),), (port("u"),)
+    ...     @staticmethod
+    ...     def law_output(e, k):
+    ...         return k * e
+    >>> Gain(2.0).k.tolist()
+    [2.0, 2.0, 2.0]
+    >>> Gain(-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: Gain.k must be > 0 (finite), got -1.0
+    """
+    spec = ParamSpec(bool(axis), rule, bool(static), bool(structural), shared,
+                     tuple(choices) if choices is not None else None, doc)
+    if rule is not None and rule not in _validation_rules():
+        raise ValueError(f"param rule must be one of {_validation_rules()}, got {rule!r}")
+    kw = {"metadata": {_META: spec}}
+    if default is not dataclasses.MISSING:
+        kw["default"] = default
+    return dataclasses.field(**kw)
+
+
+def _validation_rules():
+    from ._validation import FIELD_RULES
+
+    return FIELD_RULES
+
+
+@dataclasses.dataclass(frozen=True)
+class Port:
+    """A named, sized port of a kernel (see :func:`port`)."""
+
+    name: str
+    size: int = 3
+
+
+def port(name, size=3):
+    """Declare an input, output or state port of a kernel: ``port("S", 3)``.
+
+    Laws bind their arguments to ports by name; an elementwise law needs ports of width 3.
+    """
+    return Port(check_name(name, "port name"), int(size))
 
 
 class Kernel:
@@ -88,12 +182,134 @@ class Kernel:
     shared = {}
     derived_from = ()
     start_signals = ()
+    #: Declared ports (tuples of :class:`Port`); ``nstates`` derives from ``states``.
+    inputs = outputs = states = None
+    #: Lazy ``"module:name"`` reference of a hand-written numba twin (:class:`spherectl.sim.compiled.Twin`).
+    twin = None
+    #: ``{name: per_axis}`` of values the laws may use that are computed from fields by :meth:`derive`.
+    derived = {}
+    #: ``{field: ParamSpec}`` of the declared fields (set per class from :func:`param`).
+    declared = {}
 
-    def output(self, t, x, u):  # pragma: no cover - abstract
-        raise NotImplementedError
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        decl = {}
+        for base in reversed(cls.__mro__[1:]):
+            decl.update(getattr(base, "declared", {}) or {})
+        for name, val in list(vars(cls).items()):
+            if isinstance(val, dataclasses.Field) and _META in val.metadata:
+                decl[name] = val.metadata[_META]
+        if not decl:
+            return
+        cls.declared = decl
+        if "constraints" not in vars(cls):
+            cls.constraints = {f: s.rule for f, s in decl.items() if s.rule is not None}
+        if "unbatchable" not in vars(cls):
+            cls.unbatchable = tuple(f for f, s in decl.items() if s.static or s.structural)
+        if "shared" not in vars(cls):
+            sh = {s.shared: f for f, s in decl.items() if s.shared}
+            if sh:
+                cls.shared = sh
+        if "states" in vars(cls) and cls.states is not None and "nstates" not in vars(cls):
+            cls.nstates = sum(p.size for p in cls.states)
+
+    def __post_init__(self):
+        """Coerce and check the declared fields (one check for constructors, batches and ``params``)."""
+        decl = type(self).declared
+        if not decl:
+            return
+        for f, spec in decl.items():
+            v = getattr(self, f)
+            label = f"{type(self).__name__}.{f}"
+            if spec.structural:
+                if spec.choices is not None and v not in spec.choices:
+                    raise ValueError(f"{label} must be one of {spec.choices}, got {v!r}")
+                continue
+            object.__setattr__(self, f, as_field(v, label, spec.rule, axis=spec.axis))
+
+    # ------------------------------------------------------------ elementwise laws
+    def law_function(self, kind):
+        """The law of ``kind`` (``"output"``, ``"update"``, ``"deriv"``) or None (override to pick by a field)."""
+        return getattr(type(self), f"law_{kind}", None)
+
+    def ports(self):
+        """``(inputs, states, outputs)``: the declared ports (override when they depend on a structural field)."""
+        return tuple(self.inputs or ()), tuple(self.states or ()), tuple(self.outputs or ())
+
+    def derive(self):
+        """``{name: value}`` of the :attr:`derived` values (computed once per kernel, in NumPy)."""
+        return {}
+
+    def is_law_kernel(self):
+        """Whether ``output``/``update`` come from the declared laws (then the compiled twin is generated)."""
+        cls = type(self)
+        if self.law_function("output") is None:
+            return False
+        return cls.output is Kernel.output and cls.update is Kernel.update
+
+    def _law_values(self, law, t, x, u):
+        """Arguments of ``law`` for NumPy: ports as ``(..., 3)`` slices, fields broadcastable against them."""
+        import inspect
+
+        ins, sts, _ = self.ports()
+        bind = {"t": t}
+        off = 0
+        for p in ins:
+            bind[p.name] = u[..., off:off + p.size]
+            off += p.size
+        off = 0
+        for p in sts:
+            bind[p.name] = x[..., off:off + p.size]
+            off += p.size
+        decl = type(self).declared
+        extra = self.derive()
+        out = []
+        for a in inspect.signature(law).parameters:
+            if a in bind:
+                out.append(bind[a])
+                continue
+            if a in extra:
+                v, axis = extra[a], self.derived.get(a, False)
+            elif a in decl:
+                v, axis = getattr(self, a), decl[a].axis
+            else:
+                raise TypeError(f"{type(self).__name__}: law argument {a!r} is neither a port, a field nor 't'")
+            if not axis and np.ndim(v):
+                v = np.asarray(v)[..., None]   # a scalar field stacked over a batch: (N,) -> (N, 1)
+            out.append(v)
+        return out
+
+    def _run_law(self, law, t, x, u, ports):
+        x = np.asarray(x, float)
+        u = np.asarray(u, float)
+        res = law(*self._law_values(law, t, x, u))
+        res = res if isinstance(res, tuple) else (res,)
+        if len(res) != len(ports):
+            raise TypeError(f"{type(self).__name__}: law returns {len(res)} value(s) for {len(ports)} port(s)")
+        batch = np.broadcast_shapes(u.shape[:-1], x.shape[:-1], *(np.shape(r)[:-1] for r in res))
+        res = [r if np.shape(r) == batch + (p.size,) else np.broadcast_to(r, batch + (p.size,))
+               for r, p in zip(res, ports)]
+        return res[0] if len(res) == 1 and isinstance(res[0], np.ndarray) and res[0].flags.writeable \
+            else np.concatenate(res, -1)
+
+    def output(self, t, x, u):
+        """Outputs from ``law_output`` (kernels with a hand-written law override this)."""
+        law = self.law_function("output")
+        if law is None:  # pragma: no cover - abstract
+            raise NotImplementedError(f"{type(self).__name__} declares neither output() nor law_output")
+        return self._run_law(law, t, x, u, self.ports()[2])
 
     def update(self, t, x, u):
-        return np.zeros(np.shape(x))
+        """Next state (``law_update``, ``dt > 0``) or derivative (``law_deriv``, ``dt == 0``)."""
+        sts = self.ports()[1]
+        if not sts or self.law_function("output") is None:
+            return np.zeros(np.shape(x))
+        dt = getattr(self, "dt", 0.0)
+        law = self.law_function("update" if np.any(dt) else "deriv")
+        if law is None:
+            raise NotImplementedError(f"{type(self).__name__} has no law_{'update' if np.any(dt) else 'deriv'} "
+                                      f"for dt = {dt}")
+        return self._run_law(law, t, x, u, sts)
 
     # ------------------------------------------------------------ parameters
     def field_names(self):

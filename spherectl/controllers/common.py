@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["split", "derivative_filter_update", "derivative_filter_output", "lowpass_pole", "DEFAULT_LAM",
+__all__ = ["split", "lowpass_next", "lowpass_rate", "derivative_filter_output", "lowpass_pole", "DEFAULT_LAM",
            "check_signal_name"]
 
 #: Sliding-surface slope (1/s) used by every block factory and preset that holds ``lam`` (one default).
@@ -36,13 +36,16 @@ def lowpass_pole(tau_f, dt):
 # x[k+1] = a x[k] + (1 - a) e[k],  a = exp(-dt / tau_f).  Used by the filtered-derivative block
 # and by the PID's derivative term: this is the only place the filter is written.
 
-def derivative_filter_update(x, e, tau_f, a=None):
-    """State derivative (``a is None``) or next state of the filtered-derivative realisation."""
-    if a is None:
-        return (e - x) / tau_f
+def lowpass_next(x, e, a):
+    """Next low-pass state ``a x + (1 - a) e`` (an elementwise law: the filter's sampled update)."""
     return a * x + (1.0 - a) * e
 
 
+def lowpass_rate(x, e, tau_f):
+    """Low-pass state derivative ``(e - x) / tau_f`` (an elementwise law)."""
+    return (e - x) / tau_f
+
+
 def derivative_filter_output(x, e, tau_f):
-    """Output ``y = (e - x) / tau_f`` of the filtered-derivative realisation."""
+    """Output ``y = (e - x) / tau_f`` of the filtered-derivative realisation (an elementwise law)."""
     return (e - x) / tau_f

@@ -2,23 +2,37 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
-from .._validation import check_limit
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param, port
 
 __all__ = ["torque_sum", "torque_saturation", "zero_torque", "SumKernel", "SaturationKernel", "ZeroKernel"]
 
 
 @dataclasses.dataclass(frozen=True)
 class SumKernel(Kernel):
-    """Sum of ``n`` vector inputs of width 3."""
+    """Sum of ``n`` vector inputs of width 3 (summed in order, ``u0 + u1 + ...``)."""
 
-    n: int
+    n: int = param(structural=True, doc="number of summed inputs")
 
-    def output(self, t, x, u):
-        return u.reshape(u.shape[:-1] + (self.n, 3)).sum(-2)
+    def ports(self):
+        return tuple(port(f"u{j}") for j in range(self.n)), (), (port("y"),)
+
+    def law_function(self, kind):
+        return _sum_law(self.n) if kind == "output" else None
+
+
+@functools.lru_cache(maxsize=None)
+def _sum_law(n):
+    """The law ``u0 + u1 + ... + u{n-1}`` (its source kept for the twin generators)."""
+    names = [f"u{j}" for j in range(n)]
+    src = f"def sum_law({', '.join(names)}):\n    return {' + '.join(names)}\n"
+    ns = {}
+    exec(src, ns)  # noqa: S102 - a fixed template over integer-named arguments
+    ns["sum_law"].__law_source__ = src
+    return ns["sum_law"]
 
 
 def torque_sum(inputs=("tau_eq", "tau_sw"), output="tau_cmd", *, name="sum", dt=0):
@@ -33,11 +47,12 @@ def torque_sum(inputs=("tau_eq", "tau_sw"), output="tau_cmd", *, name="sum", dt=
 class SaturationKernel(Kernel):
     """``tau = clip(tau_cmd, -limit, limit)`` per axis (``inf``: ideal actuator)."""
 
-    limit: np.ndarray
-    constraints = {"limit": "positive_inf"}
+    limit: np.ndarray = param(axis=True, rule="positive_inf", doc="torque limit (N m); inf: none")
+    inputs, outputs = (port("tau_cmd"),), (port("tau"),)
 
-    def output(self, t, x, u):
-        return np.clip(u, -self.limit, self.limit)
+    @staticmethod
+    def law_output(tau_cmd, limit):
+        return np.clip(tau_cmd, -limit, limit)
 
 
 def torque_saturation(limit=np.inf, *, name="actuator", dt=0):
@@ -52,16 +67,18 @@ def torque_saturation(limit=np.inf, *, name="actuator", dt=0):
     >>> torque_saturation(0.5).output(0, [], [1.0, -0.2, -3.0]).tolist()
     [0.5, -0.2, -0.5]
     """
-    lim = check_limit(limit, "limit")
-    return make_block(SaturationKernel(lim), inputs=["tau_cmd"], outputs=["tau"], name=name, dt=dt)
+    return make_block(SaturationKernel(limit), inputs=["tau_cmd"], outputs=["tau"], name=name, dt=dt)
 
 
 @dataclasses.dataclass(frozen=True)
 class ZeroKernel(Kernel):
     """A block with no inputs whose 3-vector output is zero."""
 
-    def output(self, t, x, u):
-        return np.zeros(np.shape(u)[:-1] + (3,))
+    inputs, outputs = (), (port("y"),)
+
+    @staticmethod
+    def law_output():
+        return 0.0
 
 
 def zero_torque(output="tau_eq", *, name="equivalent", dt=0):

@@ -5,11 +5,21 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_vec3, check_dt, check_limit, check_positive
-from ..blocks import Kernel, make_block
-from .common import derivative_filter_output, derivative_filter_update, lowpass_pole, split
+from .._validation import check_dt
+from ..blocks import Kernel, make_block, param, port
+from .common import derivative_filter_output, lowpass_next, lowpass_pole, lowpass_rate
 
 __all__ = ["pid", "PIDKernel"]
+
+
+def pid_raw(e, I, xf, kp, ki, kd, tf):
+    """The unsaturated PID output ``kp e + ki I + kd (e - xf) / tf`` (an elementwise law)."""
+    return kp * e + ki * I + kd * derivative_filter_output(xf, e, tf)
+
+
+def pid_integrand(e, v, u_max):
+    """Clamping anti-windup: ``0`` while ``|v| >= u_max`` and ``e`` drives ``v`` further, else ``e``."""
+    return np.where(np.abs(v) >= u_max, np.where(np.sign(v) == np.sign(e), 0.0, e), e)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -21,30 +31,32 @@ class PIDKernel(Kernel):
     further; the output is clipped to ``+-u_max``.
     """
 
-    kp: np.ndarray
-    ki: np.ndarray
-    kd: np.ndarray
-    tf: float
-    u_max: np.ndarray
-    dt: float = 0.0
-    constraints = {"kp": "nonnegative", "ki": "nonnegative", "kd": "nonnegative", "tf": "positive", "u_max": "positive_inf"}
+    kp: np.ndarray = param(axis=True, rule="nonnegative", doc="proportional gain (N m/rad)")
+    ki: np.ndarray = param(axis=True, rule="nonnegative", doc="integral gain (N m/(rad s))")
+    kd: np.ndarray = param(axis=True, rule="nonnegative", doc="derivative gain (N m s/rad)")
+    tf: float = param(rule="positive", doc="derivative filter time constant (s)")
+    u_max: np.ndarray = param(axis=True, rule="positive_inf", doc="output limit (N m); inf: none")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
-    nstates = 6
+    inputs, outputs, states = (port("e"),), (port("u"),), (port("I"), port("xf"))
+    derived = {"a": False}
 
-    def _raw(self, x, e):
-        return self.kp * e + self.ki * x[..., :3] + self.kd * derivative_filter_output(x[..., 3:], e, self.tf)
+    def derive(self):
+        return {"a": lowpass_pole(self.tf, self.dt)}
 
-    def output(self, t, x, u):
-        return np.clip(self._raw(x, u), -self.u_max, self.u_max)
+    @staticmethod
+    def law_output(e, I, xf, kp, ki, kd, tf, u_max):
+        return np.clip(pid_raw(e, I, xf, kp, ki, kd, tf), -u_max, u_max)
 
-    def update(self, t, x, u):
-        e = u
-        v = self._raw(x, e)
-        windup = (np.abs(v) >= self.u_max) & (np.sign(v) == np.sign(e))
-        ei = np.where(windup, 0.0, e)
-        xf = derivative_filter_update(x[..., 3:], e, self.tf, lowpass_pole(self.tf, self.dt))
-        xi = x[..., :3] + self.dt * ei if self.dt else ei
-        return np.concatenate([xi, xf], -1)
+    @staticmethod
+    def law_update(e, I, xf, kp, ki, kd, tf, u_max, dt, a):
+        ei = pid_integrand(e, pid_raw(e, I, xf, kp, ki, kd, tf), u_max)
+        return (I + dt * ei, lowpass_next(xf, e, a))
+
+    @staticmethod
+    def law_deriv(e, I, xf, kp, ki, kd, tf, u_max):
+        ei = pid_integrand(e, pid_raw(e, I, xf, kp, ki, kd, tf), u_max)
+        return (ei, lowpass_rate(xf, e, tf))
 
 
 def pid(kp, ki=0.0, kd=0.0, *, tf=0.01, u_max=np.inf, name="pid", output="tau_cmd", dt=0):
@@ -69,8 +81,6 @@ def pid(kp, ki=0.0, kd=0.0, *, tf=0.01, u_max=np.inf, name="pid", output="tau_cm
     >>> blk.output(0, np.r_[[0.5, 0, 0], [0, 0, 0]], [1.0, 0, 0]).tolist()
     [2.5, 0.0, 0.0]
     """
-    kern = PIDKernel(as_vec3(kp, "kp", nonnegative=True), as_vec3(ki, "ki", nonnegative=True),
-                     as_vec3(kd, "kd", nonnegative=True), check_positive(tf, "tf"),
-                     check_limit(u_max, "u_max"), check_dt(dt))
+    kern = PIDKernel(kp, ki, kd, tf, u_max, check_dt(dt))
     states = [f"int[{i}]" for i in range(3)] + [f"filt[{i}]" for i in range(3)]
     return make_block(kern, inputs=["e"], outputs=[output], states=states, name=name, dt=dt)

@@ -31,10 +31,10 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_vec3, check_positive
+from .._validation import check_dt, check_positive
 from .common import DEFAULT_LAM
 from .fuzzy_scaling import FUZZY_E_MAX
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param, port
 
 __all__ = ["super_twisting", "SuperTwistingKernel", "sta_gains", "STA_DEFAULT_GAINS"]
 
@@ -43,21 +43,28 @@ __all__ = ["super_twisting", "SuperTwistingKernel", "sta_gains", "STA_DEFAULT_GA
 class SuperTwistingKernel(Kernel):
     """States ``v`` (3); input ``S``; output ``tau_sw = k1 |S|^(1/2) sign(S) + v + Kv S``."""
 
-    k1: np.ndarray
-    k2: np.ndarray
-    Kv: np.ndarray
-    dt: float = 0.0
+    k1: np.ndarray = param(axis=True, rule="positive", doc="gain of |S|^(1/2) sign S (N m/(rad/s)^(1/2))")
+    k2: np.ndarray = param(axis=True, rule="positive", doc="integral gain (N m/s)")
+    Kv: np.ndarray = param(axis=True, rule="nonnegative", default=0.0, doc="linear gain (N m s/rad)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
-    nstates = 3
+    inputs = (port("S"),)
+    outputs = (port("tau_sw"),)
+    states = (port("v"),)
     feedthrough = True
     discontinuous = True  # v' = k2 sign(S): adaptive ODE solvers cannot integrate it reliably
 
-    def output(self, t, x, u):
-        return self.k1 * np.sqrt(np.abs(u)) * np.sign(u) + x + self.Kv * u
+    @staticmethod
+    def law_output(S, v, k1, Kv):
+        return k1 * np.sqrt(np.abs(S)) * np.sign(S) + v + Kv * S
 
-    def update(self, t, x, u):
-        rate = self.k2 * np.sign(u)
-        return x + self.dt * rate if self.dt else rate
+    @staticmethod
+    def law_update(S, v, k2, dt):
+        return v + dt * (k2 * np.sign(S))
+
+    @staticmethod
+    def law_deriv(S, v, k2):
+        return k2 * np.sign(S)
 
 
 def super_twisting(k1, k2, *, Kv=0.0, name="switching", dt=0):
@@ -84,8 +91,7 @@ def super_twisting(k1, k2, *, Kv=0.0, name="switching", dt=0):
     >>> blk.kernel.update(0, np.zeros(3), np.array([0.25, -0.04, 0.0])).tolist()
     [0.005, -0.005, 0.0]
     """
-    kern = SuperTwistingKernel(as_vec3(k1, "k1", positive=True), as_vec3(k2, "k2", positive=True),
-                               as_vec3(Kv, "Kv", nonnegative=True), float(dt))
+    kern = SuperTwistingKernel(k1, k2, Kv, check_dt(dt))
     return make_block(kern, inputs=["S"], outputs=["tau_sw"], states=[f"v[{i}]" for i in range(3)],
                       name=name, dt=dt)
 

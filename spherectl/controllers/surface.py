@@ -9,10 +9,9 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_vec3, check_positive
-from ..blocks import Kernel, make_block
-from .common import (DEFAULT_LAM, check_signal_name, derivative_filter_output, derivative_filter_update,
-                     lowpass_pole, split)
+from .._validation import check_dt, check_positive
+from ..blocks import Kernel, make_block, param, port
+from .common import DEFAULT_LAM, check_signal_name, derivative_filter_output, lowpass_next, lowpass_pole, lowpass_rate
 
 __all__ = ["tracking_error", "filtered_derivative", "sliding_surface",
            "ErrorKernel", "FilteredDerivativeKernel", "SurfaceKernel"]
@@ -22,14 +21,26 @@ __all__ = ["tracking_error", "filtered_derivative", "sliding_surface",
 class ErrorKernel(Kernel):
     """``e = qd - q`` and, when ``measured``, ``edot = qd_dot - qdot``."""
 
-    measured: bool = True
+    measured: bool = param(structural=True, choices=(True, False), default=True,
+                           doc="inputs (qd, qd_dot, q, qdot) -> (e, edot); else (qd, q) -> e")
 
-    def output(self, t, x, u):
+    def ports(self):
         if self.measured:
-            qd, qd_dot, q, qdot = split(u, 3, 3, 3, 3)
-            return np.concatenate([qd - q, qd_dot - qdot], -1)
-        qd, q = split(u, 3, 3)
-        return qd - q
+            return (port("qd"), port("qd_dot"), port("q"), port("qdot")), (), (port("e"), port("edot"))
+        return (port("qd"), port("q")), (), (port("e"),)
+
+    def law_function(self, kind):
+        if kind != "output":
+            return None
+        return _error_measured if self.measured else _error
+
+
+def _error_measured(qd, qd_dot, q, qdot):
+    return (qd - q, qd_dot - qdot)
+
+
+def _error(qd, q):
+    return qd - q
 
 
 def tracking_error(*, derivative="measured", name="error", dt=0):
@@ -63,22 +74,23 @@ def tracking_error(*, derivative="measured", name="error", dt=0):
 class FilteredDerivativeKernel(Kernel):
     """Per-axis ``s / (tau_f s + 1)`` (states: the low-pass of the input)."""
 
-    tau_f: float = 0.1
-    dt: float = 0.0
-    constraints = {"tau_f": "positive"}
+    tau_f: float = param(rule="positive", default=0.1, doc="filter time constant (s)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
-    nstates = 3
+    inputs, outputs, states = (port("e"),), (port("edot"),), (port("x"),)
+    derived = {"a": False}
     settles = True
 
     def settled_state(self, u):
         """The filter at rest on input ``u``: low-pass state ``x = u``, derivative output 0."""
         return np.array(u, dtype=float, copy=True)
 
-    def update(self, t, x, u):
-        return derivative_filter_update(x, u, self.tau_f, lowpass_pole(self.tau_f, self.dt))
+    def derive(self):
+        return {"a": lowpass_pole(self.tau_f, self.dt)}
 
-    def output(self, t, x, u):
-        return derivative_filter_output(x, u, self.tau_f)
+    law_output = staticmethod(derivative_filter_output)
+    law_update = staticmethod(lowpass_next)
+    law_deriv = staticmethod(lowpass_rate)
 
 
 def filtered_derivative(tau_f=0.1, *, inputs="e", outputs="edot", name="edot_filter", dt=0):
@@ -99,9 +111,10 @@ def filtered_derivative(tau_f=0.1, *, inputs="e", outputs="edot", name="edot_fil
     ([10.0, 0.0], [1.0, 10.0])
     """
     tau_f = check_positive(tau_f, "tau_f")
+    dt = check_dt(dt)
     if dt and dt >= 10 * tau_f:
         raise ValueError(f"dt={dt} is too coarse for tau_f={tau_f}: need dt < 10*tau_f")
-    return make_block(FilteredDerivativeKernel(tau_f, float(dt)), inputs=[inputs], outputs=[outputs],
+    return make_block(FilteredDerivativeKernel(tau_f, dt), inputs=[inputs], outputs=[outputs],
                       states=[f"x[{i}]" for i in range(3)], name=name, dt=dt)
 
 
@@ -109,12 +122,13 @@ def filtered_derivative(tau_f=0.1, *, inputs="e", outputs="edot", name="edot_fil
 class SurfaceKernel(Kernel):
     """``S = edot + lam * e`` (``lam`` per axis)."""
 
-    lam: np.ndarray
-    constraints, shared = {"lam": "positive"}, {"lam": "lam"}  # lam is loop-wide (also the equivalent's kd)
+    lam: np.ndarray = param(axis=True, rule="positive", shared="lam",
+                            doc="surface slope (1/s); loop-wide: also the model equivalent's kd")
+    inputs, outputs = (port("e"), port("edot")), (port("S"),)
 
-    def output(self, t, x, u):
-        e, edot = split(u, 3, 3)
-        return edot + self.lam * e
+    @staticmethod
+    def law_output(e, edot, lam):
+        return edot + lam * e
 
 
 def sliding_surface(lam=DEFAULT_LAM, *, edot="edot", output="S", name="surface", dt=0):
@@ -139,6 +153,5 @@ def sliding_surface(lam=DEFAULT_LAM, *, edot="edot", output="S", name="surface",
     >>> blk.input_labels[3], blk.output_labels[0], blk.output(0, [], [0.1, 0, 0, 1.0, 0, 0]).tolist()
     ('edot_f[0]', 'S_f[0]', [2.0, 0.0, 0.0])
     """
-    lam = as_vec3(lam, "lam", positive=True)
     return make_block(SurfaceKernel(lam), inputs=["e", check_signal_name(edot, "edot")],
                       outputs=[check_signal_name(output, "output")], name=name, dt=dt)

@@ -16,8 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from .._validation import as_vec3
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param, port
 from .common import check_signal_name
 
 __all__ = ["switching_law", "modified_pd_switching", "SwitchingKernel", "LAWS"]
@@ -27,29 +26,59 @@ LAWS = ("sign", "sat", "tanh")
 
 def switching_function(S, law, phi):
     """``psi(S)``: ``sign(S)``, ``clip(S/phi, -1, 1)`` or ``tanh(S/phi)``."""
-    if law == "sign":
-        return np.sign(S)
-    if law == "sat":
-        return np.clip(S / phi, -1.0, 1.0)
+    return _PSI[law](S, phi)
+
+
+def psi_sign(S, phi):
+    """``sign(S)`` (an elementwise law; ``phi`` unused)."""
+    return np.sign(S)
+
+
+def psi_sat(S, phi):
+    """``clip(S / phi, -1, 1)``: the boundary-layer saturation."""
+    return np.clip(S / phi, -1.0, 1.0)
+
+
+def psi_tanh(S, phi):
+    """``tanh(S / phi)``."""
     return np.tanh(S / phi)
+
+
+_PSI = {"sign": psi_sign, "sat": psi_sat, "tanh": psi_tanh}
+
+
+def _law_sign(S, K, phi, Kv):
+    return K * psi_sign(S, phi) + Kv * S
+
+
+def _law_sat(S, K, phi, Kv):
+    return K * psi_sat(S, phi) + Kv * S
+
+
+def _law_tanh(S, K, phi, Kv):
+    return K * psi_tanh(S, phi) + Kv * S
+
+
+_LAWS = {"sign": _law_sign, "sat": _law_sat, "tanh": _law_tanh}
 
 
 @dataclasses.dataclass(frozen=True)
 class SwitchingKernel(Kernel):
-    """``tau_sw = K psi(S) + Kv S``; input ``S``."""
+    """``tau_sw = K psi(S) + Kv S``; input ``S``; ``law`` picks ``psi`` (a structural field)."""
 
-    law: str
-    K: np.ndarray
-    phi: np.ndarray
-    Kv: np.ndarray
-    constraints = {"K": "nonnegative", "phi": "positive", "Kv": "nonnegative"}
+    law: str = param(structural=True, choices=LAWS, doc="psi: 'sign', 'sat' (S/phi clipped) or 'tanh'")
+    K: np.ndarray = param(axis=True, rule="nonnegative", doc="switching gain (N m)")
+    phi: np.ndarray = param(axis=True, rule="positive", doc="boundary-layer width (rad/s)")
+    Kv: np.ndarray = param(axis=True, rule="nonnegative", doc="linear gain (N m s/rad)")
+
+    inputs, outputs = (port("S"),), (port("tau_sw"),)
 
     @property
     def discontinuous(self):
         return self.law == "sign"
 
-    def output(self, t, x, u):
-        return self.K * switching_function(u, self.law, self.phi) + self.Kv * u
+    def law_function(self, kind):
+        return _LAWS[self.law] if kind == "output" else None
 
 
 def switching_law(K, *, law="sign", phi=0.05, Kv=0.0, input="S", name="switching", dt=0):
@@ -83,8 +112,7 @@ def switching_law(K, *, law="sign", phi=0.05, Kv=0.0, input="S", name="switching
     """
     if law not in LAWS:
         raise ValueError(f"law must be one of {LAWS}, got {law!r}")
-    kern = SwitchingKernel(law, as_vec3(K, "K", nonnegative=True), as_vec3(phi, "phi", positive=True),
-                           as_vec3(Kv, "Kv", nonnegative=True))
+    kern = SwitchingKernel(law, K, phi, Kv)
     return make_block(kern, inputs=[check_signal_name(input, "input")], outputs=["tau_sw"], name=name, dt=dt)
 
 

@@ -42,7 +42,8 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-__all__ = ["Twin", "Param", "NotCompilable", "register_twin", "twin_for", "registered_kernels", "evaluate_twin"]
+__all__ = ["Twin", "Param", "NotCompilable", "register_twin", "twin_for", "registered_kernels", "evaluate_twin",
+           "law_twin", "law_source"]
 
 
 class NotCompilable(TypeError):
@@ -142,26 +143,145 @@ def register_twin(kernel_type, twin):
     return twin
 
 
+def _load_ref(ref, owner):
+    """The :class:`Twin` named by a lazy ``"module:name"`` reference (a kernel's ``twin`` attribute)."""
+    import importlib
+
+    if isinstance(ref, Twin):
+        return ref
+    if not isinstance(ref, str) or ref.count(":") != 1:
+        raise TypeError(f"{owner.__name__}.twin must be a 'module:name' string or a Twin, got {ref!r}")
+    mod, name = ref.split(":")
+    try:
+        tw = getattr(importlib.import_module(mod), name)
+    except (ImportError, AttributeError) as exc:
+        raise NotCompilable(f"{owner.__name__}: its twin {ref!r} cannot be loaded ({exc})") from None
+    if not isinstance(tw, Twin):
+        raise TypeError(f"{owner.__name__}.twin {ref!r} is a {type(tw).__name__}, not a Twin")
+    return tw
+
+
+def _hand_twin(kernel):
+    """The registered or declared (``twin = "module:name"``) twin of ``kernel``'s type, or None."""
+    from . import twins  # noqa: F401  (hand twins not yet declared beside their kernels)
+
+    for cls in type(kernel).__mro__:
+        if cls in _REGISTRY:
+            return _REGISTRY[cls] or False
+        ref = vars(cls).get("twin")
+        if ref is not None:
+            return _load_ref(ref, cls)
+    return None
+
+
 def twin_for(kernel):
-    """The registered :class:`Twin` of ``kernel`` (searching its type's MRO).
+    """The :class:`Twin` of ``kernel``: hand-written (registered or declared beside the kernel) or generated.
+
+    A kernel whose ``output``/``update`` come from its declared laws (see
+    :meth:`spherectl.blocks.Kernel.is_law_kernel`) gets a twin generated from
+    its ports and laws (:func:`law_twin`); otherwise the twin named by the
+    kernel type's ``twin`` attribute (``"module:name"``, loaded on first use)
+    or registered by :func:`register_twin`, searching the type's MRO.
 
     Raises
     ------
     NotCompilable
-        If no twin is registered or the twin refuses this kernel.
+        If there is no twin or the twin refuses this kernel.
     """
-    from . import twins  # noqa: F401  (registers the built-in twins)
+    tw = _hand_twin(kernel)
+    if tw is None and kernel.is_law_kernel():
+        tw = law_twin(kernel)
+    if not tw:
+        raise NotCompilable(f"kernel {type(kernel).__name__} has no numba twin (neither elementwise laws nor a "
+                            "hand-written twin; see spherectl.sim.compiled.registry)")
+    why = tw.supported(kernel) if tw.supported is not None else None
+    if why:
+        raise NotCompilable(f"{type(kernel).__name__}: {why}")
+    return tw
 
-    for cls in type(kernel).__mro__:
-        if cls in _REGISTRY:
-            tw = _REGISTRY[cls]
-            if tw is None:
-                break
-            why = tw.supported(kernel) if tw.supported is not None else None
-            if why:
-                raise NotCompilable(f"{type(kernel).__name__}: {why}")
-            return tw
-    raise NotCompilable(f"kernel {type(kernel).__name__} has no numba twin (see spherectl.sim.compiled.registry)")
+
+_LAW_TWINS: dict = {}
+_LAW_MODULES: dict = {}
+
+
+def _law_module(src):
+    """Import (writing it to the cache directory first) the generated twin module of ``src``."""
+    import hashlib
+    import importlib.util
+    import os
+    import sys
+
+    from .codegen import _IMPORT_LOCK, cache_dir
+
+    h = hashlib.sha1(src.encode()).hexdigest()[:20]
+    name = f"spherectl_law_{h}"
+    with _IMPORT_LOCK:
+        mod = _LAW_MODULES.get(name) or sys.modules.get(name)
+        if mod is not None:
+            return mod
+        path = os.path.join(cache_dir(), name + ".py")
+        if not os.path.exists(path):
+            tmp = f"{path}.{os.getpid()}.tmp"
+            with open(tmp, "w") as f:
+                f.write(src)
+            os.replace(tmp, path)
+        sp = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(sp)
+        sys.modules[name] = mod
+        sp.loader.exec_module(mod)
+        _LAW_MODULES[name] = mod
+    return mod
+
+
+def _sampled_only(kernel):
+    if kernel.ports()[1] and not getattr(kernel, "dt", 0.0):
+        return "continuous-time state (dt = 0): the compiled step is sampled only"
+    return None
+
+
+def law_source(kernel):
+    """``(source, params, axis)``: the generated twin module's text and its parameter arguments.
+
+    Examples
+    --------
+    >>> from spherectl.controllers import super_twisting
+    >>> src, params, axis = law_source(super_twisting(2.0, 5.0, dt=1e-3).kernel)
+    >>> params, sorted(axis)
+    (['k1', 'k2', 'Kv', 'dt'], ['Kv', 'k1', 'k2'])
+    """
+    from ..._law import numba_source, parse_law
+
+    ins, sts, outs = kernel.ports()
+    out_law = parse_law(kernel.law_function("output"))
+    upd_law = parse_law(kernel.law_function("update")) if sts else None
+    used = set(out_law.args) | set(upd_law.args if upd_law else ())
+    decl = type(kernel).declared
+    names = [f for f, sp in decl.items() if not sp.structural] + list(kernel.derived)
+    params = [p for p in names if p in used]
+    axis = {f for f, sp in decl.items() if sp.axis} | {d for d, a in kernel.derived.items() if a}
+    src = numba_source([(p.name, p.size) for p in ins], [(p.name, p.size) for p in sts],
+                       [(p.name, p.size) for p in outs], params, axis & set(params), out_law, upd_law)
+    return src, params, axis
+
+
+def law_twin(kernel):
+    """The :class:`Twin` generated from ``kernel``'s ports and elementwise laws (cached per structure)."""
+    cls = type(kernel)
+    key = (cls,) + tuple(getattr(kernel, f) for f, sp in cls.declared.items() if sp.structural)
+    tw = _LAW_TWINS.get(key)
+    if tw is not None:
+        return tw
+    src, params, axis = law_source(kernel)
+    mod = _law_module(src)
+    stateful = bool(kernel.ports()[1])
+
+    def values(k, n):
+        extra = k.derive()
+        return [Param(extra[p] if p in extra else getattr(k, p), tail=(3,) if p in axis else ()) for p in params]
+
+    tw = _LAW_TWINS[key] = Twin(functions=lambda k: (mod.output, mod.update if stateful else None), params=values,
+                                supported=_sampled_only)
+    return tw
 
 
 def registered_kernels():

@@ -7,5 +7,5 @@ dynamics, switching laws, adaptive switching, PID, junctions),
 table), :mod:`.lti` (``control.StateSpace`` blocks).
 """
 from . import control, fuzzy, lti, plant, signals  # noqa: F401
-from . import adaptive_fuzzy, super_twisting  # noqa: F401  (issue 16 twins: adaptive fuzzy equivalent, super-twisting)
+from . import adaptive_fuzzy  # noqa: F401  (issue 16 twin: adaptive fuzzy equivalent)
 from . import actuator  # noqa: F401  (issue 13: coil torque model and current allocator)

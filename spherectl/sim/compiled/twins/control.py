@@ -1,12 +1,10 @@
-"""Twins of the controller kernels: tracking error, filtered derivative, sliding surface,
-model-based inverse dynamics (equivalent part, computed torque), switching laws,
-adaptive fuzzy switching, PID and the junctions (sum, saturation, zero).
+"""Hand twins of the controller kernels that are not elementwise laws: the model-based
+inverse dynamics (equivalent part, computed torque) and the adaptive fuzzy switching.
 
-Written as loops over the three axes with the kernels' operations in the same
-order. The inverse dynamics ``H(q) a + N(q, qdot)`` is the one compiled copy
-of the rotor dynamics, :func:`spherectl.motor._numba_dynamics.inverse`.
-Derivative-filter poles ``exp(-dt / tau_f)`` are computed once in Python by
-the same :func:`~spherectl.controllers.common.lowpass_pole` the kernels use.
+The inverse dynamics ``H(q) a + N(q, qdot)`` is the one compiled copy of the
+rotor dynamics, :func:`spherectl.motor._numba_dynamics.inverse`. The other
+controller kernels (error, filter, surface, switching, PID, junctions) declare
+elementwise laws; their twins are generated (:func:`~spherectl.sim.compiled.registry.law_twin`).
 """
 from __future__ import annotations
 
@@ -14,54 +12,12 @@ import numba
 import numpy as np
 
 from ....controllers.adaptive import AdaptiveSwitchingKernel
-from ....controllers.common import lowpass_pole
-from ....controllers.junctions import SaturationKernel, SumKernel, ZeroKernel
 from ....controllers.model_based import InverseDynamicsKernel
-from ....controllers.pid import PIDKernel
-from ....controllers.surface import ErrorKernel, FilteredDerivativeKernel, SurfaceKernel
-from ....controllers.switching import SwitchingKernel
 from ....motor._numba_dynamics import inverse
 from ....motor.params import coefficients
 from ..registry import Param, Twin, register_twin
 
-__all__ = ["error_output", "error_output_measured", "filter_output", "filter_update", "surface_output",
-           "inverse_dynamics_output", "switching_sign", "switching_sat", "switching_tanh", "adaptive_output",
-           "adaptive_update", "pid_output", "pid_update", "sum_output", "saturation_output", "zero_output",
-           "pwl_value"]
-
-
-# ---------------------------------------------------------------- error, filter, surface
-
-@numba.njit(cache=True)
-def error_output_measured(t, x, u, y):
-    for i in range(3):
-        y[i] = u[i] - u[6 + i]
-        y[3 + i] = u[3 + i] - u[9 + i]
-
-
-@numba.njit(cache=True)
-def error_output(t, x, u, y):
-    for i in range(3):
-        y[i] = u[i] - u[3 + i]
-
-
-@numba.njit(cache=True)
-def filter_output(t, x, u, y, tau_f, a):
-    for i in range(3):
-        y[i] = (u[i] - x[i]) / tau_f
-
-
-@numba.njit(cache=True)
-def filter_update(t, x, u, xn, tau_f, a):
-    for i in range(3):
-        xn[i] = a * x[i] + (1.0 - a) * u[i]
-    return False
-
-
-@numba.njit(cache=True)
-def surface_output(t, x, u, y, lam):
-    for i in range(3):
-        y[i] = u[3 + i] + lam[i] * u[i]
+__all__ = ["inverse_dynamics_output", "adaptive_output", "adaptive_update", "pwl_value"]
 
 
 # ---------------------------------------------------------------- inverse dynamics
@@ -78,35 +34,6 @@ def inverse_dynamics_output(t, x, u, y, Ia, Ip, fr, mgl, kp, kd):
 def _inverse_params(k, n):
     Ia, Ip, fr, mgl = coefficients(k.params)
     return [Param(Ia), Param(Ip), Param(fr, tail=(3,)), Param(mgl), Param(k.kp, tail=(3,)), Param(k.kd, tail=(3,))]
-
-
-# ---------------------------------------------------------------- switching laws
-
-@numba.njit(cache=True)
-def switching_sign(t, x, u, y, K, phi, Kv):
-    for i in range(3):
-        s = u[i]
-        psi = 1.0 if s > 0 else (-1.0 if s < 0 else s * 0.0)
-        y[i] = K[i] * psi + Kv[i] * s
-
-
-@numba.njit(cache=True)
-def switching_sat(t, x, u, y, K, phi, Kv):
-    for i in range(3):
-        s = u[i]
-        v = s / phi[i]
-        psi = -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
-        y[i] = K[i] * psi + Kv[i] * s
-
-
-@numba.njit(cache=True)
-def switching_tanh(t, x, u, y, K, phi, Kv):
-    for i in range(3):
-        s = u[i]
-        y[i] = K[i] * np.tanh(s / phi[i]) + Kv[i] * s
-
-
-_LAWS = {"sign": switching_sign, "sat": switching_sat, "tanh": switching_tanh}
 
 
 # ---------------------------------------------------------------- adaptive fuzzy switching
@@ -201,85 +128,11 @@ def _adaptive_params(k, n):
             + [Param.static(a) for a in tabs] + [Param.scratch((len(k.mfs),))])
 
 
-# ---------------------------------------------------------------- PID
-
-@numba.njit(cache=True)
-def _pid_raw(x, e, kp, ki, kd, tf, i):
-    return kp[i] * e + ki[i] * x[i] + kd[i] * ((e - x[3 + i]) / tf)
-
-
-@numba.njit(cache=True)
-def pid_output(t, x, u, y, kp, ki, kd, tf, u_max, a, dt):
-    for i in range(3):
-        v = _pid_raw(x, u[i], kp, ki, kd, tf, i)
-        y[i] = -u_max[i] if v < -u_max[i] else (u_max[i] if v > u_max[i] else v)
-
-
-@numba.njit(cache=True)
-def pid_update(t, x, u, xn, kp, ki, kd, tf, u_max, a, dt):
-    for i in range(3):
-        e = u[i]
-        v = _pid_raw(x, e, kp, ki, kd, tf, i)
-        sv = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
-        se = 1.0 if e > 0 else (-1.0 if e < 0 else 0.0)
-        ei = 0.0 if (abs(v) >= u_max[i] and sv == se) else e
-        xn[3 + i] = a * x[3 + i] + (1.0 - a) * e
-        xn[i] = x[i] + dt * ei
-    return False
-
-
-# ---------------------------------------------------------------- junctions
-
-@numba.njit(cache=True)
-def sum_output(t, x, u, y, n):
-    for i in range(3):
-        acc = u[i]
-        for k in range(1, n):
-            acc += u[3 * k + i]
-        y[i] = acc
-
-
-@numba.njit(cache=True)
-def saturation_output(t, x, u, y, lim):
-    for i in range(3):
-        v = u[i]
-        y[i] = -lim[i] if v < -lim[i] else (lim[i] if v > lim[i] else v)
-
-
-@numba.njit(cache=True)
-def zero_output(t, x, u, y):
-    for i in range(3):
-        y[i] = 0.0
-
-
 def _sampled(k):
     return None if k.dt else "continuous-time state (dt = 0): the compiled step is sampled only"
 
 
-def _axis(*names):
-    return lambda k, n: [Param(getattr(k, f), tail=(3,)) for f in names]
-
-
-register_twin(ErrorKernel, Twin(functions=lambda k: (error_output_measured if k.measured else error_output, None),
-                                params=lambda k, n: []))
-register_twin(FilteredDerivativeKernel, Twin(
-    functions=lambda k: (filter_output, filter_update),
-    params=lambda k, n: [Param(k.tau_f), Param(lowpass_pole(np.asarray(k.tau_f, float), k.dt))],
-    supported=_sampled))
-register_twin(SurfaceKernel, Twin(functions=lambda k: (surface_output, None), params=_axis("lam")))
 register_twin(InverseDynamicsKernel, Twin(functions=lambda k: (inverse_dynamics_output, None),
                                           params=_inverse_params))
-register_twin(SwitchingKernel, Twin(functions=lambda k: (_LAWS[k.law], None), params=_axis("K", "phi", "Kv"),
-                                    supported=lambda k: None if k.law in _LAWS else f"unknown law {k.law!r}"))
 register_twin(AdaptiveSwitchingKernel, Twin(functions=lambda k: (adaptive_output, adaptive_update),
                                             params=_adaptive_params, supported=_adaptive_supported))
-register_twin(PIDKernel, Twin(
-    functions=lambda k: (pid_output, pid_update),
-    params=lambda k, n: [Param(k.kp, tail=(3,)), Param(k.ki, tail=(3,)), Param(k.kd, tail=(3,)), Param(k.tf),
-                         Param(k.u_max, tail=(3,)), Param(lowpass_pole(np.asarray(k.tf, float), k.dt)),
-                         Param(float(k.dt))],
-    supported=_sampled))
-register_twin(SumKernel, Twin(functions=lambda k: (sum_output, None),
-                              params=lambda k, n: [Param(int(k.n), dtype=np.int64)]))
-register_twin(SaturationKernel, Twin(functions=lambda k: (saturation_output, None), params=_axis("limit")))
-register_twin(ZeroKernel, Twin(functions=lambda k: (zero_output, None), params=lambda k, n: []))

@@ -29,6 +29,7 @@ from .controllers import Controller, controller, PRESETS
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops
 from . import tuning
+from . import hardware  # issue 21: sensor, estimators, delay, coil drive
 from .tuning import tune, TuneResult
 
 __version__ = "0.1.0"
@@ -38,7 +39,7 @@ __all__ = [
     "sim", "references",
     "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "check_loop", "simulate",
     "run_batch", "run_study", "monte_carlo", "sweep", "Table", "set_backend", "stack_loops", "tuning", "tune",
-    "TuneResult",
+    "TuneResult", "hardware",
     "MotorParams", "spherical_motor", "linearize_plant",
     "rotation_matrix", "euler_from_matrix", "shaft_direction", "euler_from_pointing",
     "forward_dynamics", "inverse_dynamics", "inertia_matrix", "kinetic_energy", "angular_momentum",

@@ -167,7 +167,8 @@ def _check_dt(blocks, dt):
     return concrete.pop() if concrete else 0.0
 
 
-def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None, dt=None, name="loop"):
+def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None, dt=None, name="loop",
+                sensor=None, estimator=None, delay=None, drive=None):
     """Interconnect reference, controller, actuator, plant (and disturbance) into one system.
 
     Parameters
@@ -188,6 +189,27 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
         Expected common sample time; mismatches are refused.
     name : str
         Name of the interconnected system.
+    sensor : block, optional
+        Orientation sensor (:func:`spherectl.hardware.sensor`), ``q -> q_meas``.
+        The controller's blocks then read ``q_meas`` where they read ``q``.
+    estimator : block, optional
+        Velocity estimator (:func:`spherectl.hardware.velocity_estimator`),
+        ``q_meas -> qdot_est`` (fed by ``q`` when there is no sensor). The
+        controller's blocks then read ``qdot_est`` where they read ``qdot``
+        (so ``edot`` and the FIS input are estimated).
+    delay : block, optional
+        Transport delay (:func:`spherectl.hardware.transport_delay`),
+        ``tau_cmd -> tau_delayed``; the actuator (or drive) reads the delayed command.
+    drive : block, optional
+        Coil drive (:func:`spherectl.hardware.coil_drive`) in place of the
+        actuator (give one or the other): command, measured and true
+        orientation, true rate in; ``tau``, coil currents ``i``, voltages ``v``,
+        ``v_sat`` out. Without a sensor an ideal one (``q_meas = q``) feeds its
+        commutation.
+
+    Each of the four is optional; without them the loop is exactly the ideal
+    one. The plant's ``q``, ``qdot`` stay the true state (tracking metrics on
+    ``qd - q``); the controller's ``e``, ``edot`` are then the *measured* errors.
 
     Returns
     -------
@@ -213,7 +235,8 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
     >>> "S[0]" in loop.output_labels and "tau[2]" in loop.output_labels
     True
     """
-    blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator)
+    blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator, sensor=sensor,
+                         estimator=estimator, delay=delay, drive=drive)
     return _wire(blocks, name, dt)
 
 
@@ -230,8 +253,59 @@ def _wire(blocks, name, dt=None):
                                            check_unused=False, dt=common_dt))
 
 
-def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None):
-    """The flat list of blocks :func:`closed_loop` wires (reference first, plant after actuator)."""
+def _base(block, which, k=0):
+    labels = block.input_labels if which == "in" else block.output_labels
+    bases = list(dict.fromkeys(lab.split("[")[0] for lab in labels))
+    return bases[k] if len(bases) > k else None
+
+
+def _hardware_blocks(cblocks, actuator, dt, *, sensor, estimator, delay, drive):
+    """Relabel the controller/actuator for the hardware blocks; the blocks in wiring order (before, after)."""
+    from .hardware.bundle import measured_block
+
+    for arg, b in (("sensor", sensor), ("estimator", estimator), ("delay", delay), ("drive", drive)):
+        if b is not None and not isinstance(b, control.InputOutputSystem):
+            raise TypeError(f"{arg} must be a python-control IO system (see spherectl.hardware.{arg if arg != 'drive' else 'coil_drive'}), "
+                            f"got {type(b).__name__}")
+    if drive is not None and actuator is not None:
+        raise ValueError("give either actuator=... or drive=... (the coil drive is the actuator), not both")
+    ctrl_map = {}
+    before = []
+    q_meas = None
+    if sensor is not None:
+        q_meas = _base(sensor, "out")
+        ctrl_map["q"] = q_meas
+        before.append(sensor)
+    if estimator is not None:
+        est_in = _base(estimator, "in")
+        estimator = measured_block(estimator, {est_in: q_meas or "q"})
+        ctrl_map["qdot"] = _base(estimator, "out")
+        before.append(estimator)
+    cblocks = [measured_block(b, ctrl_map) for b in cblocks] if ctrl_map else cblocks
+    after = []
+    act_map = {}
+    if delay is not None:
+        act_map[_base(delay, "in")] = _base(delay, "out")
+        after.append(delay)
+    if drive is not None:
+        act = [measured_block(drive, act_map)]
+        if q_meas is None:  # an ideal sensor feeds the drive's commutation
+            from .hardware.sensor import sensor as make_sensor
+
+            meas = _base(drive, "in", 1)
+            before.insert(0, make_sensor(dt=dt if dt else _dt_of(drive), outputs=meas))
+    else:
+        act = [measured_block(b, act_map) for b in actuator] if act_map else actuator
+    return before, cblocks, after + act
+
+
+def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None, sensor=None, estimator=None,
+                delay=None, drive=None):
+    """The flat list of blocks :func:`closed_loop` wires (reference first, plant after actuator).
+
+    With hardware blocks: reference, sensor, estimator, controller, delay,
+    actuator or drive, plant (see :func:`closed_loop`).
+    """
     if isinstance(controller, Controller):
         cblocks = list(controller.blocks)
         dt = controller.dt
@@ -243,15 +317,22 @@ def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None
         dt = _dt_of(controller)
     else:
         raise TypeError(f"controller must be a Controller, an IO system or a list of them, got {type(controller).__name__}")
-    if actuator is None:
+    hardware = any(b is not None for b in (sensor, estimator, delay, drive))
+    if hardware and drive is not None and actuator is not None:
+        raise ValueError("give either actuator=... or drive=... (the coil drive is the actuator), not both")
+    if actuator is None and drive is None:
         actuator = [torque_saturation(dt=dt if dt is not True else 0)]
     elif isinstance(actuator, control.InputOutputSystem):
         actuator = [actuator]
+    before = []
+    if hardware:
+        before, cblocks, actuator = _hardware_blocks(cblocks, actuator, dt, sensor=sensor, estimator=estimator,
+                                                     delay=delay, drive=drive)
     for arg, b in (("plant", plant), ("reference", reference), ("disturbance", disturbance)):
         if (b is not None or arg != "disturbance") and not isinstance(b, control.InputOutputSystem):
             raise TypeError(f"{arg} must be a python-control IO system (e.g. spherical_motor(), "
                             f"references.circle(...)), got {type(b).__name__}")
-    blocks = [reference, *cblocks, *actuator, plant]
+    blocks = [reference, *before, *cblocks, *actuator, plant]
     has_d = any(lab.startswith("d[") for lab in plant.input_labels)
     if disturbance is not None:
         if not has_d:

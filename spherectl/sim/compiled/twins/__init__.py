@@ -9,3 +9,4 @@ table), :mod:`.lti` (``control.StateSpace`` blocks).
 from . import control, fuzzy, lti, plant, signals  # noqa: F401
 from . import adaptive_fuzzy, super_twisting  # noqa: F401  (issue 16 twins: adaptive fuzzy equivalent, super-twisting)
 from . import actuator  # noqa: F401  (issue 13: coil torque model and current allocator)
+from . import hardware  # noqa: F401  (issue 21: sensor, estimators, delay, coil drive)

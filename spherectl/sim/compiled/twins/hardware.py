@@ -1,0 +1,258 @@
+"""Twins of the hardware blocks (issue 21): sensor, velocity estimators, transport delay, coil drive.
+
+* Estimators: the per-axis laws of :mod:`spherectl.hardware.estimators`
+  (``law_output`` / ``law_update``) compiled as they are (``numba.njit`` of the
+  same functions) and called once per axis: one formula for NumPy and numba.
+  When the declared-kernel machinery (issue 22) lands, these three twins are
+  generated from the same laws instead.
+* Sensor: the counter-based normal of :func:`spherectl.sim.compiled.twins.signals.normal3`
+  and the mid-tread quantiser; latency from the state width.
+* Delay: a shift register (the width of the state gives the delay).
+* Coil drive: the allocator twin (:func:`.actuator.allocator_output`, scaled
+  minimum-norm currents at ``q_meas``), ``K(q)`` of :func:`.actuator.torque_matrix_row`
+  for the back-EMF and the torque, and the exact R-L substeps with the PI of
+  :class:`~spherectl.hardware.drive.CoilDriveKernel`, in the kernel's order.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ....hardware.delay import DelayKernel
+from ....hardware.drive import CoilDriveKernel
+from ....hardware.estimators import DifferenceKernel, KalmanKernel, LevantKernel
+from ....hardware.sensor import SensorKernel
+from ....signals.disturbance import SAMPLE_EPS
+from ..registry import Param, Twin, register_twin
+from .actuator import _geometry, _profile_reason, allocator_output, torque_matrix_row
+from .signals import normal3
+
+__all__ = ["sensor_output", "sensor_update", "delay_output", "delay_update", "difference_output",
+           "difference_update", "levant_output", "levant_update", "kalman_output", "kalman_update",
+           "drive_output", "drive_update"]
+
+
+# ---------------------------------------------------------------- sensor
+
+@numba.njit(cache=True)
+def _reading(t, u, m, res, noise, seed, dt, z):
+    """``m = Q(u + noise z(seed, k))``, ``k = floor(t / dt + SAMPLE_EPS)`` (the kernel's ``reading``)."""
+    any_noise = noise[0] != 0.0 or noise[1] != 0.0 or noise[2] != 0.0
+    if any_noise:
+        normal3(seed, np.int64(np.floor(t / dt + SAMPLE_EPS)), z)
+    for i in range(3):
+        y = u[i] + noise[i] * z[i] if any_noise else u[i]
+        r = res[i]
+        if r > 0:
+            y = r * np.floor(y / r + 0.5)
+        m[i] = y + 0.0
+
+
+@numba.njit(cache=True)
+def sensor_output(t, x, u, y, res, noise, seed, dt, z):
+    n = x.shape[0]
+    if n == 0:
+        _reading(t, u, y, res, noise, seed, dt, z)
+    else:
+        for i in range(3):
+            y[i] = x[n - 3 + i]
+
+
+@numba.njit(cache=True)
+def sensor_update(t, x, u, xn, res, noise, seed, dt, z):
+    n = x.shape[0]
+    for j in range(n - 1, 2, -1):
+        xn[j] = x[j - 3]
+    if n:
+        _reading(t, u, xn[0:3], res, noise, seed, dt, z)
+    return False
+
+
+register_twin(SensorKernel, Twin(
+    functions=lambda k: (sensor_output, sensor_update),
+    params=lambda k, n: [Param(k.resolution, tail=(3,)), Param(k.noise, tail=(3,)),
+                         Param(k.seed, dtype=np.uint64), Param(float(k.dt)), Param.scratch((4,))]))
+
+
+# ---------------------------------------------------------------- delay
+
+@numba.njit(cache=True)
+def delay_output(t, x, u, y):
+    n, w = x.shape[0], u.shape[0]
+    if n == 0:
+        for i in range(w):
+            y[i] = u[i]
+    else:
+        for i in range(w):
+            y[i] = x[n - w + i]
+
+
+@numba.njit(cache=True)
+def delay_update(t, x, u, xn):
+    n, w = x.shape[0], u.shape[0]
+    for j in range(n - 1, w - 1, -1):
+        xn[j] = x[j - w]
+    if n:
+        for i in range(w):
+            xn[i] = u[i]
+    return False
+
+
+register_twin(DelayKernel, Twin(functions=lambda k: (delay_output, delay_update), params=lambda k, n: []))
+
+
+# ---------------------------------------------------------------- estimators (the kernels' own laws)
+
+_diff_out = numba.njit(cache=True)(DifferenceKernel.law_output)
+_diff_upd = numba.njit(cache=True)(DifferenceKernel.law_update)
+_lev_upd = numba.njit(cache=True)(LevantKernel.law_update)
+_kal_out = numba.njit(cache=True)(KalmanKernel.law_output)
+_kal_upd = numba.njit(cache=True)(KalmanKernel.law_update)
+
+
+@numba.njit(cache=True)
+def difference_output(t, x, u, y, tau_f, dt):
+    for i in range(3):
+        y[i] = _diff_out(u[i], x[i], x[3 + i], tau_f[i], dt)
+
+
+@numba.njit(cache=True)
+def difference_update(t, x, u, xn, tau_f, dt):
+    for i in range(3):
+        a, b = _diff_upd(u[i], x[i], x[3 + i], tau_f[i], dt)
+        xn[i] = a
+        xn[3 + i] = b
+    return False
+
+
+@numba.njit(cache=True)
+def levant_output(t, x, u, y, L, dt):
+    for i in range(3):
+        y[i] = x[3 + i]
+
+
+@numba.njit(cache=True)
+def levant_update(t, x, u, xn, L, dt):
+    for i in range(3):
+        a, b, c = _lev_upd(u[i], x[i], x[3 + i], x[6 + i], L[i], dt)
+        xn[i] = a
+        xn[3 + i] = b
+        xn[6 + i] = c
+    return False
+
+
+@numba.njit(cache=True)
+def kalman_output(t, x, u, y, k1, k2, dt):
+    for i in range(3):
+        y[i] = _kal_out(u[i], x[i], x[3 + i], k2[i])
+
+
+@numba.njit(cache=True)
+def kalman_update(t, x, u, xn, k1, k2, dt):
+    for i in range(3):
+        a, b = _kal_upd(u[i], x[i], x[3 + i], k1[i], k2[i], dt)
+        xn[i] = a
+        xn[3 + i] = b
+    return False
+
+
+register_twin(DifferenceKernel, Twin(functions=lambda k: (difference_output, difference_update),
+                                     params=lambda k, n: [Param(k.tau_f, tail=(3,)), Param(float(k.dt))]))
+register_twin(LevantKernel, Twin(functions=lambda k: (levant_output, levant_update),
+                                 params=lambda k, n: [Param(k.L, tail=(3,)), Param(float(k.dt))]))
+register_twin(KalmanKernel, Twin(functions=lambda k: (kalman_output, kalman_update),
+                                 params=lambda k, n: [Param(k.k1, tail=(3,)), Param(k.k2, tail=(3,)),
+                                                      Param(float(k.dt))]))
+
+
+# ---------------------------------------------------------------- coil drive
+
+@numba.njit(cache=True)
+def _torque(q0, q1, q2, cur, poles, pol, coils, k_t, phi_max, Rw, K, y):
+    """``tau = E_s(q)^T K(q) cur`` into ``y[0:3]`` (the torque model's order)."""
+    C = coils.shape[0]
+    torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, Rw, K)
+    T0 = 0.0
+    T1 = 0.0
+    T2 = 0.0
+    for j in range(C):
+        T0 += K[0, j] * cur[j]
+        T1 += K[1, j] * cur[j]
+        T2 += K[2, j] * cur[j]
+    sa, ca = np.sin(q0), np.cos(q0)
+    sb, cb = np.sin(q1), np.cos(q1)
+    y[0] = T0
+    y[1] = ca * T1 + sa * T2
+    y[2] = sb * T0 + (-sa * cb) * T1 + (ca * cb) * T2
+
+
+@numba.njit(cache=True)
+def drive_output(t, x, u, y, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki, i_max, rcond, substeps, on_sub,
+                 dt, Rw, K, iref, eb, v):
+    C = coils.shape[0]
+    _torque(u[6], u[7], u[8], x[0:C], poles, pol, coils, k_t, phi_max, Rw, K, y)
+    for j in range(C):
+        y[3 + j] = x[j]
+        y[3 + C + j] = x[2 * C + j]
+    y[3 + 2 * C] = x[3 * C]
+
+
+@numba.njit(cache=True)
+def drive_update(t, x, u, xn, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki, i_max, rcond, substeps, on_sub,
+                 dt, Rw, K, iref, eb, v):
+    C = coils.shape[0]
+    allocator_output(t, x, u[0:6], iref, poles, pol, coils, k_t, phi_max, rcond, i_max, Rw, K)
+    # back-EMF e = K(q)^T E_s(q) qdot
+    q0, q1, q2 = u[6], u[7], u[8]
+    torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, Rw, K)
+    sa, ca = np.sin(q0), np.cos(q0)
+    sb, cb = np.sin(q1), np.cos(q1)
+    w0 = u[9] + sb * u[11]
+    w1 = ca * u[10] + (-sa * cb) * u[11]
+    w2 = sa * u[10] + (ca * cb) * u[11]
+    for j in range(C):
+        eb[j] = K[0, j] * w0 + K[1, j] * w1 + K[2, j] * w2
+    n = np.int64(substeps)
+    h = dt / n
+    a = np.exp(-h * Rc / Lc)
+    sub = on_sub != 0.0
+    h_pi = h if sub else dt
+    for j in range(C):
+        xn[j] = x[j]
+        xn[C + j] = x[C + j]
+    nsat = 0.0
+    for s in range(n):
+        if sub or s == 0:
+            anyout = False
+            for j in range(C):
+                err = iref[j] - xn[j]
+                vu = Kp * err + xn[C + j]
+                vj = min(max(vu, -Vs), Vs)
+                out = abs(vu) > Vs
+                if out:
+                    anyout = True
+                if out and err * vu > 0:
+                    xn[C + j] = xn[C + j] + 0.0
+                else:
+                    xn[C + j] = xn[C + j] + Ki * h_pi * err
+                v[j] = vj
+            if anyout:
+                nsat += 1.0
+        for j in range(C):
+            xn[j] = a * xn[j] + (1.0 - a) * ((v[j] - eb[j]) / Rc)
+    for j in range(C):
+        xn[2 * C + j] = v[j]
+    xn[3 * C] = nsat / (n if sub else 1)
+    return False
+
+
+def _drive_params(k, n):
+    C = k.layout.n_coils
+    return (_geometry(k) + [Param(k.R), Param(k.L), Param(k.V_supply), Param(k.Kp), Param(k.Ki), Param(k.i_max),
+                            Param(float(k.rcond)), Param(float(k.substeps)), Param(1.0 if k.pi == "substep" else 0.0),
+                            Param(float(k.dt)), Param.scratch((3, 3)), Param.scratch((3, C)), Param.scratch((C,)),
+                            Param.scratch((C,)), Param.scratch((C,))])
+
+
+register_twin(CoilDriveKernel, Twin(functions=lambda k: (drive_output, drive_update), params=_drive_params,
+                                    supported=lambda k: _profile_reason(k.layout)))

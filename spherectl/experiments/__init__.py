@@ -6,6 +6,7 @@ from .paper import (FIGURES, TABLE_CONTROLLERS, CONDITIONS, CLAIM_RULES, compari
 from .reproduce import reproduce, lyapunov_evidence
 from .lyapunov import surface_torque, fit_theta_star, lyapunov_terms, paper_lyapunov
 from .scenario import initial_plant_state, torque_shares, run_batched, run_many
+from . import realistic  # noqa: F401  (issue 21: the realistic condition)
 
 __all__ = ["Scenario", "ScenarioResult", "run", "build_loop", "reference_torque", "scenario_metrics", "FIGURES",
            "TABLE_CONTROLLERS", "CONDITIONS", "CLAIM_RULES", "comparison_scenarios", "lambda_scenarios",

@@ -49,7 +49,7 @@ def _md_table(rows, cols, fmt=None):
     return head + body
 
 
-def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1):
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1, realistic="auto"):
     """Run every experiment and write the results.
 
     Parameters
@@ -71,6 +71,11 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
         here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
+    realistic : {"auto", True, False}
+        Include the ``realistic`` condition (issue 21, :mod:`spherectl.experiments.realistic`: every preset
+        with real sensing and coil drive, robustness curves, claims restated; ``realistic.csv`` and a
+        report section). ``"auto"``: when the compiled loop step can run and not in quick mode (on NumPy
+        the coil drive costs milliseconds per step).
 
     Returns
     -------
@@ -93,6 +98,12 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
             log("tuned comparison skipped: it needs the compiled loop step (pip install spherectl[fast]) to take "
                 "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (about a minute more on 2 cores)")
     run_tuned = bool(tuned) and not quick
+    if realistic not in ("auto", True, False):
+        raise ValueError(f"realistic must be 'auto', True or False, got {realistic!r}")
+    if realistic == "auto":
+        from .._backend import use_numba
+
+        realistic = use_numba() and not quick
     if tuned is True and quick:
         log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
     out = Path(out_dir)
@@ -141,6 +152,14 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
         for p in load_tuned_gains()["presets"]:
             tasks.append(rt.Task(f"tuned/{p}", rt.compare_task, (p,), 4.0))
+
+    if realistic:  # issue 21: every preset under real sensing and actuation, robustness curves
+        from ..controllers import PRESETS
+
+        rT, rt0 = (1.0, 0.5) if quick else (4.0, 2.0)
+        for p in PRESETS:
+            tasks.append(rt.Task(f"realistic/{p}", rt.realistic_task, (p, rT, rt0), 2.0))
+        tasks.append(rt.Task("robustness", rt.robustness_task, ("proposed", rT, rt0, str(out)), 3.0))
 
     def done(key, res):
         if key.startswith("table/"):
@@ -192,10 +211,20 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it would about triple the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
     report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
-    (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))
+    real_md, real_rows = "", []
+    if realistic:
+        from .realistic import claims_under_realistic, realistic_csv, realistic_markdown
+
+        real_rows = [r for k in got if k.startswith("realistic/") for r in got[k]]
+        (out / "realistic.csv").write_text(realistic_csv(real_rows))
+        files.append(str(out / "realistic.csv"))
+        real_md = realistic_markdown(real_rows, got["robustness"]["curves"], claims_under_realistic(real_rows, claims))
+    (out / "report.md").write_text(report + real_md + tuned_md + "\n"
+                                   + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
     note(f"wrote {len(files)} files to {out}")
-    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp}
+    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp,
+            "realistic": real_rows}
 
 
 FUZZY_PRESETS = ("proposed", "proposed-adaptive")

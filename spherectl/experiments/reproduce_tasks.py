@@ -239,3 +239,20 @@ def compare_task(preset):
     from ..tuning import compare
 
     return compare(presets=[preset])
+
+
+def realistic_task(preset, T, t_start):
+    """One preset under ``ideal`` and ``realistic`` (issue 21, :func:`~spherectl.experiments.realistic.judge`)."""
+    from .realistic import judge
+
+    return judge([preset], T=T, t_start=t_start)
+
+
+def robustness_task(preset, T, t_start, out):
+    """Robustness curves of one preset (bits, delay, estimator) and their figure."""
+    from ..plotting import save_figure
+    from .realistic import plot_robustness, robustness
+
+    curves = {"preset": preset, "condition": "nominal", **robustness(preset, T=T, t_start=t_start)}
+    files = save_figure(plot_robustness(curves), str(Path(out) / "realistic_robustness"))
+    return {"curves": curves, "files": files}

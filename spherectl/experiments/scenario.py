@@ -129,11 +129,14 @@ def reference_torque(scenario):
     return inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], scenario.nominal)
 
 
-def build_loop(scenario, *, disturbance=False):
+def build_loop(scenario, *, disturbance=False, hardware=None):
     """The python-control loop of a scenario (reference, controller, actuator, plant, noise).
 
     ``disturbance=True`` adds the noise block even without noise (power 0), so that
     noisy and noise-free scenarios share one loop structure (for batches).
+    ``hardware``: a :class:`spherectl.hardware.Hardware` bundle (e.g.
+    ``spherectl.hardware.realistic(dt)``) wired by :func:`~spherectl.closed_loop`'s
+    keywords; its coil drive, if any, replaces the scenario's ideal actuator.
     """
     s = scenario
     dt = s.dt
@@ -152,6 +155,14 @@ def build_loop(scenario, *, disturbance=False):
         power = (noise_power_for_fraction(reference_torque(s), s.noise_fraction, sample_time=s.noise_sample_time)
                  if s.noise_fraction > 0 else np.zeros(3))
         dist = band_limited_white_noise(power, s.noise_sample_time, seed=s.seed, dt=dt)
+    if hardware is not None:
+        hw = dict(hardware)
+        if hw.get("drive") is not None:
+            if s.actuator == "coils" or np.isfinite(s.torque_limit):
+                raise ValueError(f"scenario {s.name!r}: the hardware's coil drive replaces the actuator; use "
+                                 "actuator='ideal' without a torque limit (or a bundle without a drive)")
+            actuator = None
+        return closed_loop(plant, ref, ctrl, disturbance=dist, actuator=actuator, **hw)
     return closed_loop(plant, ref, ctrl, disturbance=dist, actuator=actuator)
 
 

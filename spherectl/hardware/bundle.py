@@ -21,9 +21,11 @@ REALISTIC = {
     "latency": 0,
     # ... but the command reaches the amplifiers one sample later (computation + PWM update)
     "delay": 1,
-    # velocity from positions: the steady-state Kalman filter, acceleration density 200 rad/s^2/sqrt(Hz)
+    # velocity from positions: the steady-state Kalman filter, acceleration density 3 rad/s^2/sqrt(Hz)
+    # (a design choice: the smallest summed RMS of proposed, smc-bl and smc on the nominal circle among
+    # 1, 3, 10, 30, 200; higher densities pass more quantisation noise into qdot_est)
     "estimator": "kalman",
-    "accel_noise": 200.0,
+    "accel_noise": 3.0,
     # coil drive: spherectl.hardware.DRIVE_DEFAULTS (R 4 ohm, L 2 mH, 24 V, 2 A, PI on 10 substeps)
     "drive": True,
     "sensor_seed": 7,

@@ -232,7 +232,7 @@ def kalman_gain(dt, accel_noise, meas_noise):
     return k1, k2
 
 
-def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=200.0, accel_noise=200.0, meas_noise=None,
+def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=200.0, accel_noise=3.0, meas_noise=None,
                        resolution=0.0, inputs="q_meas", outputs="qdot_est", name="estimator"):
     """Velocity estimator block (see the module notes for each kind).
 
@@ -246,7 +246,8 @@ def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=200.0, accel_noise=2
     L : float or array_like (3,)
         ``"levant"``: Lipschitz gain, a bound on ``|q'''|`` (rad/s^3), default 200.
     accel_noise : float or array_like (3,)
-        ``"kalman"``: acceleration noise density (rad/s^2/sqrt(Hz)), default 200.
+        ``"kalman"``: acceleration noise density (rad/s^2/sqrt(Hz)), default 3 (see
+        :data:`spherectl.hardware.bundle.REALISTIC`).
     meas_noise : float or array_like (3,), optional
         ``"kalman"``: measurement noise std (rad). Default: that of a
         quantiser of step ``resolution`` (``resolution / sqrt(12)``), and at

@@ -71,6 +71,11 @@ class ScenarioSet:
         Horizon, start of the metric window, sample time (s).
     initial_offset_deg : tuple of 3 floats
         Initial orientation error ``q(0) - q_d(0)`` (deg) of every scenario.
+    hardware : dict, optional
+        None: ideal sensing and actuation. A dict: the ``realistic`` condition,
+        :func:`spherectl.hardware.realistic` with these overrides (``{}``: its
+        defaults). The tracking metrics are then those of the *measured* error
+        ``e = qd - q_meas`` (what the controller sees).
     """
 
     name: str
@@ -82,8 +87,12 @@ class ScenarioSet:
     t_start: float = 2.0
     dt: float = 1e-3
     initial_offset_deg: tuple = (0.0, 0.0, 0.0)
+    hardware: object = None
 
     def __post_init__(self):
+        if self.hardware is not None and not isinstance(self.hardware, dict):
+            raise TypeError(f"scenario set {self.name!r}: hardware must be None or a dict of "
+                            f"spherectl.hardware.realistic() options, got {type(self.hardware).__name__}")
         if len(self.params) != len(self.seeds) or not self.params:
             raise ValueError(f"scenario set {self.name!r}: params and seeds must be non-empty and equally long, "
                              f"got {len(self.params)} and {len(self.seeds)}")
@@ -108,7 +117,8 @@ class ScenarioSet:
                 "Ia": [float(p.Ia) for p in self.params], "Ip": [float(p.Ip) for p in self.params],
                 "com_offset": [float(p.com_offset) for p in self.params],
                 "noise_power": None if self.noise_power is None else np.asarray(self.noise_power).tolist(),
-                "initial_offset_deg": list(self.initial_offset_deg)}
+                "initial_offset_deg": list(self.initial_offset_deg),
+                **({} if self.hardware is None else {"hardware": dict(self.hardware)})}
 
 
 def reference_block(spec, dt):
@@ -148,7 +158,7 @@ TRAIN_OFFSET_DEG = (10.0, -10.0, 10.0)
 HELDOUT_OFFSET_DEG = (-15.0, 15.0, 8.0)
 
 
-def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_offset=4):
+def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_offset=4, realistic=False):
     """The default training sets, ``{"train": training_set(...), "train-offset": ...}``.
 
     ``"train-offset"``: ``n_offset`` scenarios of the same circle that start
@@ -156,6 +166,8 @@ def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_of
     ``rel`` and noise seeds ``1100..``), so tuned gains must also bring a
     large error in within ``t_start``, not only hold a run that starts on the
     reference. Both sets count equally per scenario (their metrics are pooled).
+    ``realistic=True`` adds ``"train-realistic"``: the ``"train"`` scenarios
+    under :func:`spherectl.hardware.realistic` (issue 21; a dict gives its overrides).
 
     Examples
     --------
@@ -164,12 +176,16 @@ def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_of
     {'train': (2, (0.0, 0.0, 0.0)), 'train-offset': (1, (10.0, -10.0, 10.0))}
     """
     base = training_set(n, T=T, t_start=t_start, rel=rel, seed=seed, noise=noise)
+    extra = {}
+    if realistic is not False:
+        hw = {} if realistic is True else dict(realistic)
+        extra["train-realistic"] = dataclasses.replace(base, name="train-realistic", hardware=hw)
     if not n_offset:
-        return {"train": base}
+        return {"train": base, **extra}
     off = ScenarioSet("train-offset", base.reference, _inertia_draws(n_offset, rel, seed + 1000),
                       tuple(range(1100, 1100 + n_offset)), base.noise_power, T=T, t_start=t_start,
                       initial_offset_deg=TRAIN_OFFSET_DEG)
-    return {"train": base, "train-offset": off}
+    return {"train": base, "train-offset": off, **extra}
 
 
 def as_sets(train):
@@ -222,6 +238,12 @@ def build_loop(preset, gains, sset):
     plant = spherical_motor(MotorParams.default(), dt=dt, disturbance=noisy)
     ctrl = make_controller(preset, MotorParams.default(), dt=dt, **gains)
     dist = band_limited_white_noise(sset.noise_power, NOISE_SAMPLE_TIME, seed=int(sset.seeds[0]), dt=dt) if noisy else None
+    if sset.hardware is not None:  # the realistic condition (issue 21): its coil drive is the actuator
+        from ..hardware import realistic
+
+        hw = realistic(dt, **sset.hardware)
+        act = None if hw.drive is not None else torque_saturation(np.inf, dt=dt)
+        return closed_loop(plant, reference_block(sset.reference, dt), ctrl, disturbance=dist, actuator=act, **hw)
     return closed_loop(plant, reference_block(sset.reference, dt), ctrl, disturbance=dist,
                        actuator=torque_saturation(np.inf, dt=dt))
 
@@ -238,7 +260,8 @@ def _merge_key(sset):
     """What scenario sets must share to run as one batch (the reference's kind may not differ, its numbers
     and the initial offset may: every row gets its own ``x0.motor``)."""
     power = None if sset.noise_power is None else tuple(np.atleast_1d(np.asarray(sset.noise_power, float)))
-    return (sset.reference[0], power, sset.T, sset.t_start, sset.dt)
+    hw = None if sset.hardware is None else tuple(sorted(sset.hardware.items()))
+    return (sset.reference[0], power, sset.T, sset.t_start, sset.dt) + ((hw,) if hw is not None else ())
 
 
 def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False):

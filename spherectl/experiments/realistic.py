@@ -1,0 +1,248 @@
+"""The ``realistic`` condition (issue 21): every preset with real sensing and actuation.
+
+Under ``realistic`` (:func:`spherectl.hardware.realistic`, its defaults in
+:data:`spherectl.hardware.bundle.REALISTIC`) the controllers read a 14-bit
+noisy orientation and a Kalman velocity estimate, their command reaches the
+coil amplifiers one sample later, and the torque comes from R-L coils driven
+against back-EMF under a 24 V supply and a 2 A current limit. This module:
+
+* :func:`judge`: every preset under ``ideal`` and ``realistic`` on the
+  nominal and the uncertain+noise conditions of the comparison table:
+  tracking RMS (of the *true* error ``qd - q``), torque total variation,
+  coil-current peak and RMS, fraction of time the supply voltage saturates;
+* :func:`robustness`: RMS against sensor resolution (8-20 bits), transport
+  delay (0-3 samples) and estimator kind, for one preset;
+* :func:`claims_under_realistic`: claims 1 and 2 (which rest on the comparison
+  table) restated with the realistic runs, saying whether the verdict changes.
+
+Runs go through the batch engine (compiled where numba is available); each
+loop structure is compiled once per process and cached on disk.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis import metrics as M
+from ..controllers import PRESETS
+from .scenario import Scenario, build_loop, initial_plant_state, scenario_metrics
+
+__all__ = ["REALISTIC_CONDITIONS", "judge", "robustness", "claims_under_realistic", "hardware_metrics", "realistic_csv",
+           "realistic_markdown", "plot_robustness",
+           "realistic_scenarios", "run_hardware", "BITS", "DELAYS", "ESTIMATOR_KINDS"]
+
+#: (label, inertia error, noise fraction): the comparison-table conditions the claims rest on.
+REALISTIC_CONDITIONS = (("nominal", 0.0, 0.0), ("uncertain+noise", 0.3, 0.4))
+BITS = (8, 10, 12, 14, 16, 18, 20)
+DELAYS = (0, 1, 2, 3)
+ESTIMATOR_KINDS = ("difference", "levant", "kalman")
+
+_HW_KEYS = ("i_peak", "i_rms", "v_sat_frac")
+
+
+def realistic_scenarios(presets=None, *, T=8.0, t_start=4.0):
+    """Scenarios ``"<preset>/<condition>"`` for :data:`REALISTIC_CONDITIONS` (every preset by default)."""
+    presets = list(PRESETS) if presets is None else list(presets)
+    return [Scenario(f"{p}/{label}", p, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+            for p in presets for label, u, n in REALISTIC_CONDITIONS]
+
+
+def hardware_metrics(resp, t_start):
+    """The table's metrics of a response on the *true* error ``qd - q``, plus the coil figures.
+
+    ``i_peak``: largest coil current (A); ``i_rms``: RMS over time of the
+    coil-current vector's norm divided by sqrt(C) (A per coil); ``v_sat_frac``:
+    mean of the drive's ``v_sat`` (fraction of PI updates with some coil at the
+    supply limit). Without a drive the coil figures are NaN.
+    """
+    t = resp.time
+    e = M.signal(resp, "qd") - M.signal(resp, "q")
+    tau = M.signal(resp, "tau")
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(tau))):
+        raise FloatingPointError("non-finite trajectory")
+    out = scenario_metrics(t, e, tau, t_start)
+    labels = resp.output_labels
+    if "v_sat[0]" in labels:
+        cur = M.signal(resp, "i")
+        w = t >= t_start
+        out["i_peak"] = float(np.max(np.abs(cur[w])))
+        out["i_rms"] = float(np.sqrt(np.mean(cur[w] ** 2)))
+        out["v_sat_frac"] = float(np.mean(resp.outputs[labels.index("v_sat[0]")][w]))
+    else:
+        out.update(dict.fromkeys(_HW_KEYS, float("nan")))
+    return out
+
+
+def run_hardware(scenarios, hardware=None):
+    """Run scenarios of one preset (and one hardware bundle) as one batch; ``[metrics dict]`` in order.
+
+    ``hardware``: None (ideal loops) or ``{realistic() overrides}``; a list of
+    such dicts (one per scenario) stacks per-scenario hardware parameters
+    (e.g. sensor resolutions) when the structures agree. Failed rows get
+    ``status = "failed: ..."`` and infinite metrics.
+    """
+    from ..hardware import realistic
+    from ..sim.batch import run_batch
+    from ..sim.stack import stack_loops
+
+    scenarios = list(scenarios)
+    hws = hardware if isinstance(hardware, list) else [hardware] * len(scenarios)
+    loops = [build_loop(s, disturbance=True, hardware=None if h is None else realistic(s.dt, **h))
+             for s, h in zip(scenarios, hws)]
+    loop, scen = stack_loops(loops)
+    x0s = [initial_plant_state(s) for s in scenarios]
+    if any(x is not None for x in x0s):
+        raise ValueError("run_hardware: scenarios must start on the reference (the estimators start there)")
+    if not scen:
+        scen = {"motor.params": [s.plant_params for s in scenarios]}
+    with np.errstate(over="raise", invalid="raise"):
+        res = run_batch(loop, scenarios[0].T, scen, keep=True, metrics=False)
+    out = []
+    for i, s in enumerate(scenarios):
+        if res.status[i] != "ok":
+            out.append({"status": f"failed: {res.reason[i]} at t = {res.t_fail[i]:.4g} s",
+                        **dict.fromkeys(("rms_e_deg", "max_e_deg", "chatter_tv", "chatter_hf", "energy", "max_tau")
+                                        + _HW_KEYS, float("inf"))})
+            continue
+        try:
+            m = hardware_metrics(res.response(i), s.t_start)
+            m["status"] = "ok"
+        except FloatingPointError as exc:
+            m = {"status": f"failed: {exc}", **dict.fromkeys(("rms_e_deg", "chatter_tv") + _HW_KEYS, float("inf"))}
+        out.append(m)
+    return out
+
+
+def judge(presets=None, *, T=8.0, t_start=4.0):
+    """Every preset under ``ideal`` and ``realistic`` (:data:`REALISTIC_CONDITIONS`).
+
+    Returns
+    -------
+    list of dict
+        One row per (preset, condition, hardware) with the metrics of
+        :func:`hardware_metrics` and ``status``.
+    """
+    rows = []
+    scen = realistic_scenarios(presets, T=T, t_start=t_start)
+    for p in dict.fromkeys(s.controller for s in scen):
+        group = [s for s in scen if s.controller == p]
+        for hw_label, hw in (("ideal", None), ("realistic", {})):
+            for s, m in zip(group, run_hardware(group, hw)):
+                rows.append({"controller": p, "condition": s.name.split("/")[1], "hardware": hw_label, **m})
+    return rows
+
+
+def robustness(preset="proposed", *, T=4.0, t_start=2.0, condition="nominal"):
+    """RMS tracking error against sensor bits, transport delay and estimator kind (the rest at the defaults).
+
+    Returns
+    -------
+    dict
+        ``{"bits": [(bits, row)], "delay": [(samples, row)], "estimator": [(kind, row)]}``, rows as
+        :func:`hardware_metrics`.
+    """
+    label, u, n = next(c for c in REALISTIC_CONDITIONS if c[0] == condition)
+    base = Scenario(f"{preset}/{label}", preset, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    out = {}
+    ms = run_hardware([base] * len(BITS), [{"bits": b} for b in BITS])
+    out["bits"] = list(zip(BITS, ms))
+    out["delay"] = [(d, run_hardware([base], {"delay": d})[0]) for d in DELAYS]
+    out["estimator"] = [(k, run_hardware([base], {"estimator": k})[0]) for k in ESTIMATOR_KINDS]
+    return out
+
+
+def claims_under_realistic(rows, claims):
+    """Claims 1 and 2 restated on the realistic rows of :func:`judge`; the others carried over, marked.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`judge`'s rows (must include ``smc``, ``proposed``, ``proposed-adaptive``).
+    claims : list of dict
+        The ideal verdicts (:func:`spherectl.experiments.paper.claim_verdicts`).
+
+    Returns
+    -------
+    list of dict
+        ``claim``, ``ideal``, ``realistic`` (verdict or ``"not re-run"``), ``changed`` (bool or None),
+        ``evidence``.
+    """
+    def get(ctrl, cond, hw="realistic"):
+        return next(r for r in rows if r["controller"] == ctrl and r["condition"] == cond and r["hardware"] == hw)
+
+    ideal = {c["claim"]: c["verdict"] for c in claims}
+    smc, prop = get("smc", "nominal"), get("proposed", "nominal")
+    ok1 = (smc["chatter_tv"] >= 10 * prop["chatter_tv"] and smc["chatter_hf"] > 0.5 and prop["chatter_hf"] < 0.5)
+    v1 = "holds" if ok1 else "does not hold"
+    ev1 = (f"torque TV: SMC {smc['chatter_tv']:.4g} vs proposed {prop['chatter_tv']:.4g} N m/s; HF fraction: SMC "
+           f"{smc['chatter_hf']:.3f} vs proposed {prop['chatter_hf']:.3f}")
+    smc2 = get("smc", "uncertain+noise")
+    ps = [(c, get(c, "uncertain+noise")) for c in ("proposed", "proposed-adaptive")]
+    oks = [p["rms_e_deg"] < smc2["rms_e_deg"] for _, p in ps]
+    v2 = "holds" if all(oks) else ("partially holds" if any(oks) else "does not hold")
+    ev2 = f"RMS error: SMC {smc2['rms_e_deg']:.4g} deg vs " + ", ".join(f"{c} {p['rms_e_deg']:.4g} deg" for c, p in ps)
+    out = [{"claim": 1, "ideal": ideal.get(1), "realistic": v1, "changed": ideal.get(1) != v1, "evidence": ev1},
+           {"claim": 2, "ideal": ideal.get(2), "realistic": v2, "changed": ideal.get(2) != v2, "evidence": ev2}]
+    for k in sorted(set(ideal) - {1, 2}):
+        out.append({"claim": k, "ideal": ideal[k], "realistic": "not re-run", "changed": None,
+                    "evidence": "its runs start off the reference (lambda sweep, Lyapunov check) and measure the "
+                                "true surface; not repeated under realistic sensing here"})
+    return out
+
+
+def realistic_markdown(rows, curves, restated):
+    """Report section: the realistic table, the robustness figures and the restated claims."""
+    from .reproduce import _md_table
+
+    s = ["\n## Realistic sensing and actuation (issue 21)\n\n",
+         "`realistic` = `spherectl.hardware.realistic()`: 14-bit orientation per axis (0.38 mrad) with 0.1 mrad "
+         "read-out noise, steady-state Kalman velocity estimate, one-sample transport delay, coil drive (24 R-L "
+         "coils, R = 4 ohm, L = 2 mH, back-EMF from K(q), 24 V supply, current PI on 10 substeps, 2 A limit). "
+         "Assumptions for a small PM spherical motor, not a measured machine. RMS is of the true error qd - q; "
+         "i_peak / i_rms: coil currents (A); v_sat: fraction of time some coil's voltage is at the supply limit.\n\n"]
+    fmt = {"rms_e_deg": "{:.4g}", "chatter_tv": "{:.4g}", "i_peak": "{:.3g}", "i_rms": "{:.3g}", "v_sat_frac": "{:.3f}"}
+    s.append(_md_table(rows, ["controller", "condition", "hardware", "status", "rms_e_deg", "chatter_tv", "i_peak",
+                              "i_rms", "v_sat_frac"], fmt))
+    s.append("\n### Claims under realistic\n\n")
+    s.append(_md_table([{**c, "changed": {True: "**yes**", False: "no", None: "-"}[c["changed"]]} for c in restated],
+                       ["claim", "ideal", "realistic", "changed", "evidence"]))
+    if curves:
+        pre = curves.get("preset", "proposed")
+        s.append(f"\n### Robustness of `{pre}` ({curves.get('condition', 'nominal')})\n\n")
+        for key, title in (("bits", "sensor bits"), ("delay", "delay (samples)"), ("estimator", "estimator")):
+            s.append(f"- RMS vs {title}: " + ", ".join(f"{k}: {m['rms_e_deg']:.4g} deg" for k, m in curves[key])
+                     + "\n")
+        s.append("\n![realistic_robustness](realistic_robustness.png)\n")
+    return "".join(s)
+
+
+def plot_robustness(curves):
+    """Three panels: RMS vs bits, vs delay, vs estimator kind."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(11, 3.4), constrained_layout=True)
+    b = curves["bits"]
+    ax[0].semilogy([k for k, _ in b], [m["rms_e_deg"] for _, m in b], "o-")
+    ax[0].set(xlabel="sensor resolution (bits per turn)", ylabel="RMS tracking error (deg)")
+    d = curves["delay"]
+    ax[1].semilogy([k for k, _ in d], [m["rms_e_deg"] for _, m in d], "o-")
+    ax[1].set(xlabel="transport delay (samples)", xticks=[k for k, _ in d])
+    e = curves["estimator"]
+    ax[2].bar(range(len(e)), [m["rms_e_deg"] for _, m in e])
+    ax[2].set(xticks=range(len(e)), xticklabels=[k for k, _ in e], xlabel="velocity estimator", yscale="log")
+    fig.suptitle(f"{curves.get('preset', 'proposed')} under realistic sensing and actuation "
+                 "(others at the realistic defaults)")
+    return fig
+
+
+REALISTIC_COLUMNS = ("controller", "condition", "hardware", "status", "rms_e_deg", "max_e_deg", "chatter_tv",
+                     "chatter_hf", "i_peak", "i_rms", "v_sat_frac")
+
+
+def realistic_csv(rows):
+    """CSV text of :func:`judge`'s rows (:data:`REALISTIC_COLUMNS`, 6 significant digits)."""
+    def fmt(v):
+        return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+    lines = [",".join(REALISTIC_COLUMNS)]
+    lines += [",".join(fmt(r.get(c, "")) for c in REALISTIC_COLUMNS) for r in rows]
+    return "\n".join(lines) + "\n"

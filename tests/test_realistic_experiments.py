@@ -1,0 +1,87 @@
+"""The realistic condition in the experiments (issue 21): metrics, restated claims, scenario and tuner hooks."""
+import numpy as np
+import pytest
+
+import spherectl as sc
+from spherectl.experiments import realistic as R
+from spherectl.experiments.scenario import Scenario, build_loop
+
+DT = 1e-3
+
+
+def _row(ctrl, cond, hw, rms, tv, hf):
+    return {"controller": ctrl, "condition": cond, "hardware": hw, "status": "ok", "rms_e_deg": rms, "chatter_tv": tv,
+            "chatter_hf": hf, "i_peak": 0.1, "i_rms": 0.01, "v_sat_frac": 0.0}
+
+
+def test_claims_restated_from_the_realistic_rows_and_changes_flagged():
+    rows = [_row("smc", "nominal", "realistic", 0.7, 10.0, 0.96), _row("proposed", "nominal", "realistic", 0.1, 29.0, 0.7),
+            _row("smc", "uncertain+noise", "realistic", 1.2, 9.0, 0.9),
+            _row("proposed", "uncertain+noise", "realistic", 0.13, 30.0, 0.6),
+            _row("proposed-adaptive", "uncertain+noise", "realistic", 2.0, 5.0, 0.2),
+            _row("smc", "nominal", "ideal", 0.003, 6.0, 0.98)]
+    ideal = [{"claim": 1, "verdict": "holds"}, {"claim": 2, "verdict": "holds"}, {"claim": 3, "verdict": "holds"}]
+    out = {c["claim"]: c for c in R.claims_under_realistic(rows, ideal)}
+    # claim 1: SMC TV 10 < 10 x 29 -> does not hold (changed); claim 2: 0.13 < 1.2 but 2.0 > 1.2 -> partially
+    assert out[1]["realistic"] == "does not hold" and out[1]["changed"] is True
+    assert out[2]["realistic"] == "partially holds" and out[2]["changed"] is True
+    assert out[3]["realistic"] == "not re-run" and out[3]["changed"] is None
+    md = R.realistic_markdown(rows, None, list(out.values()))
+    assert "| 1 | holds | does not hold | **yes** |" in md
+
+
+def test_hardware_metrics_use_the_true_error_and_the_coil_signals():
+    s = Scenario("smc-bl/nominal", "smc-bl", T=0.06, t_start=0.02)
+    loop = build_loop(s, disturbance=True, hardware=sc.hardware.realistic(DT))
+    assert [b.name for b in loop.syslist if b.name in ("drive", "actuator")] == ["drive"]
+    prev = sc.set_backend("numpy")
+    try:
+        r = sc.simulate(loop, s.T, method="fused")
+    finally:
+        sc.set_backend(prev)
+    m = R.hardware_metrics(r, s.t_start)
+    lab = r.output_labels
+    w = r.time >= s.t_start
+    e = np.array([r.outputs[lab.index(f"qd[{i}]")] - r.outputs[lab.index(f"q[{i}]")] for i in range(3)])[:, w]
+    rms = np.sqrt(np.trapz(np.sum(np.degrees(e) ** 2, 0), r.time[w]) / (r.time[w][-1] - r.time[w][0]))
+    assert m["rms_e_deg"] == pytest.approx(rms, rel=0.05)   # the true error, not the measured e
+    cur = np.array([r.outputs[lab.index(f"i[{j}]")] for j in range(24)])[:, w]
+    assert m["i_peak"] == np.abs(cur).max() and m["i_peak"] > 0
+    assert m["i_rms"] == pytest.approx(np.sqrt(np.mean(cur ** 2)))
+    assert 0.0 <= m["v_sat_frac"] <= 1.0
+    csv = R.realistic_csv([{"controller": "smc-bl", "condition": "nominal", "hardware": "realistic",
+                            "status": "ok", **m}])
+    assert csv.splitlines()[0] == ",".join(R.REALISTIC_COLUMNS)
+
+
+def test_build_loop_refuses_a_drive_with_the_coil_actuator():
+    s = Scenario("x", "smc-bl", actuator="coils")
+    with pytest.raises(ValueError, match="replaces the actuator"):
+        build_loop(s, hardware=sc.hardware.realistic(DT))
+    loop = build_loop(s, hardware=sc.hardware.realistic(DT, drive=False))   # sensing only: keeps the coils
+    assert "allocator" in [b.name for b in loop.syslist]
+
+
+def test_tuner_training_sets_can_include_the_realistic_condition():
+    from spherectl.tuning import ScenarioSet, training_sets
+    from spherectl.tuning.scenarios import _merge_key, build_loop as tune_loop
+
+    sets = training_sets(2, T=0.5, t_start=0.2, n_offset=0, realistic=True)
+    assert list(sets) == ["train", "train-realistic"]
+    real = sets["train-realistic"]
+    assert real.hardware == {} and real.params == sets["train"].params
+    assert _merge_key(real) != _merge_key(sets["train"])              # never merged into one batch
+    names = [b.name for b in tune_loop("smc-bl", {}, real).syslist]
+    assert {"sensor", "estimator", "delay", "drive"} <= set(names) and "actuator" not in names
+    assert "hardware" not in sets["train"].describe()                 # ideal sets describe themselves as before
+    with pytest.raises(TypeError, match="hardware must be None or a dict"):
+        ScenarioSet("bad", ("circle", 20.0, 4.0), real.params, real.seeds, hardware="realistic")
+
+
+@pytest.mark.slow
+def test_judge_runs_every_row():
+    rows = R.judge(["smc"], T=0.3, t_start=0.1)
+    assert [(r["condition"], r["hardware"]) for r in rows] == [
+        ("nominal", "ideal"), ("uncertain+noise", "ideal"), ("nominal", "realistic"), ("uncertain+noise", "realistic")]
+    assert all(r["status"] == "ok" for r in rows)
+    assert np.isnan(rows[0]["i_peak"]) and rows[2]["i_peak"] > 0

@@ -191,7 +191,7 @@ def claims_under_realistic(rows, claims):
 
 def realistic_markdown(rows, curves, restated):
     """Report section: the realistic table, the robustness figures and the restated claims."""
-    from .reproduce import _md_table
+    from ._tables import md_table as _md_table
 
     s = ["\n## Realistic sensing and actuation (issue 21)\n\n",
          "`realistic` = `spherectl.hardware.realistic()`: 14-bit orientation per axis (0.38 mrad) with 0.1 mrad "

@@ -12,6 +12,7 @@ from ..motor import MotorParams, inertia_matrix
 from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, claim_verdicts, comparison_scenarios,
                     lambda_limits, table_csv)
 from .provenance import provenance_markdown
+from ._tables import md_table
 
 __all__ = ["reproduce", "lyapunov_evidence"]
 
@@ -42,11 +43,7 @@ def lyapunov_evidence(result, band=V_BAND):
             "v_ratio": float(V[-1] / V[0])}
 
 
-def _md_table(rows, cols, fmt=None):
-    fmt = fmt or {}
-    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
-    body = "".join("| " + " | ".join(fmt.get(c, "{}").format(r[c]) for c in cols) + " |\n" for r in rows)
-    return head + body
+_md_table = md_table  # the report's tables (experiments._tables, shared with experiments.realistic)
 
 
 def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1, realistic="auto"):

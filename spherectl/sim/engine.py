@@ -41,13 +41,7 @@ from .._backend import use_numba
 from .._validation import check_health_limits
 from ..blocks import Kernel
 
-try:  # the compiled whole-loop step (issue 16); optional until it lands
-    from .compiled import NotCompilable, compile_loop
-except ImportError:  # pragma: no cover - depends on the branch
-    compile_loop = None
-
-    class NotCompilable(TypeError):
-        """Stand-in for :class:`spherectl.sim.compiled.NotCompilable` when the package is absent."""
+from .compiled import NotCompilable, compile_loop  # numba itself is imported only when a loop compiles
 
 __all__ = ["run_engine", "run_sampled", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
 
@@ -109,8 +103,6 @@ def compiled_loop(fl, *, qdot_max=None, cos_margin=None):
     has no numba twin. The health limits are the blocks' own
     (:meth:`FusedLoop.health_limits`) unless overridden.
     """
-    if compile_loop is None:
-        return None, "the compiled loop step (spherectl.sim.compiled) is not installed"
     if not use_numba():
         return None, "numba is off (backend 'numpy' or numba not installed)"
     try:

@@ -232,7 +232,7 @@ def kalman_gain(dt, accel_noise, meas_noise):
     return k1, k2
 
 
-def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=200.0, accel_noise=3.0, meas_noise=None,
+def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=2e4, accel_noise=3.0, meas_noise=None,
                        resolution=0.0, inputs="q_meas", outputs="qdot_est", name="estimator"):
     """Velocity estimator block (see the module notes for each kind).
 
@@ -244,7 +244,13 @@ def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=200.0, accel_noise=3
     tau_f : float or array_like (3,)
         ``"difference"``: low-pass time constant (s), default 2 ms.
     L : float or array_like (3,)
-        ``"levant"``: Lipschitz gain, a bound on ``|q'''|`` (rad/s^3), default 200.
+        ``"levant"``: Lipschitz gain, a bound on ``|q'''|`` (rad/s^3), default ``2e4``.
+        In a closed loop ``q'''`` is that of the *loop*, not of the reference: a
+        switching torque that changes every sample makes ``qdd`` jump, so ``L``
+        must be far above the reference jerk (about 1.4 rad/s^3 on the default
+        circle). ``2e4`` gave the smallest RMS for ``proposed`` on the nominal
+        circle among 20, 200, 2e3, 2e4, 2e5 (``smc-bl`` needs 2e5 and is still
+        worse than with the Kalman filter; at 200 both lose the circle).
     accel_noise : float or array_like (3,)
         ``"kalman"``: acceleration noise density (rad/s^2/sqrt(Hz)), default 3 (see
         :data:`spherectl.hardware.bundle.REALISTIC`).

@@ -21,10 +21,7 @@ from .motor import (
 from .motor import condition_number as torque_condition_number
 
 from . import analysis, controllers, experiments, fuzzy, motor, plotting, signals, sim
-from .signals import references
-import sys as _sys
-
-_sys.modules[__name__ + ".references"] = references  # so that `import spherectl.references` works too
+from . import references  # the short name of spherectl.signals.references (a thin module, spherectl/references.py)
 from .controllers import Controller, controller, PRESETS
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops
@@ -32,7 +29,7 @@ from . import tuning
 from . import hardware  # issue 21: sensor, estimators, delay, coil drive
 from .tuning import tune, TuneResult
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",

@@ -99,9 +99,10 @@ def test_single_run(benchmark, loops, name, case):
         states = out[:, _plant_cols(cl.fused)]
     elif case == "fused-numpy":
         fl = FusedLoop(loop)
-        fl.simulate(t[:10], x0)
-        res = benchmark.pedantic(fl.simulate, args=(t, x0), rounds=ROUNDS[case], iterations=1)
-        states = res.outputs.T[:, _plant_cols(fl)]
+        fl.run_sampled(t[:10], x0)  # warm-up
+        _, Y = benchmark.pedantic(fl.run_sampled, args=(t, x0), kwargs=dict(record_states=False),
+                                  rounds=ROUNDS[case], iterations=1)
+        states = Y[:, _plant_cols(fl)]
     elif case == "input_output_response":
         res = benchmark.pedantic(control.input_output_response, args=(loop, t), kwargs=dict(U=0, X0=x0, t_eval=t),
                                  rounds=1, iterations=1)
@@ -159,6 +160,7 @@ def _mc_run(cl, x0, t, cols):
     return np.sqrt(sq / t.size), failed
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", LOOPS)
 def test_monte_carlo(benchmark, name):
     benchmark.group = f"Monte Carlo {MC_N} runs x {MC_T:g} s, perturbed plants + noise (per plant step)"

@@ -24,6 +24,7 @@ from spherectl.experiments.reproduce import reproduce
 from spherectl.experiments.reproduce_tasks import default_jobs
 
 pytest.importorskip("numba")
+pytestmark = pytest.mark.full  # five full reproduce runs
 
 CASES = {"numba-jobs-auto": ("auto", "auto", "auto"), "numba-jobs-1": ("auto", 1, "auto"),
          "numpy-jobs-auto": ("numpy", "auto", "auto"), "numpy-jobs-auto-tuned": ("numpy", "auto", True)}

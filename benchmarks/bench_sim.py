@@ -68,7 +68,7 @@ def test_single_run(benchmark, case):
 # ---------------------------------------------------------------- Monte Carlo with parameter perturbation
 @pytest.mark.benchmark(group="Monte Carlo, perturbed plant per run (us per plant step)")
 @pytest.mark.parametrize("be", ["numpy", "numba"])
-@pytest.mark.parametrize("N", [100, 1000, 10000])
+@pytest.mark.parametrize("N", [100, 1000, pytest.param(10000, marks=pytest.mark.full)])
 def test_monte_carlo_perturbed(benchmark, N, be):
     if be == "numba":
         pytest.importorskip("numba")
@@ -87,7 +87,7 @@ def test_monte_carlo_perturbed(benchmark, N, be):
 # ---------------------------------------------------------------- batch engine vs N, numpy vs numba
 @pytest.mark.benchmark(group="batch engine (us per plant-step)")
 @pytest.mark.parametrize("be", ["numpy", "numba"])
-@pytest.mark.parametrize("N", [1, 100, 1000, 10000])
+@pytest.mark.parametrize("N", [1, 100, 1000, pytest.param(10000, marks=pytest.mark.full)])
 def test_batch(benchmark, N, be):
     loop = paper_loop(compiled_fis=True)
     T = 0.2 if N <= 1000 else 0.1
@@ -100,6 +100,7 @@ def test_batch(benchmark, N, be):
 
 # ---------------------------------------------------------------- Dask: 1 vs 2 workers on a 1,000-run study
 @pytest.mark.benchmark(group="dask 1000-run study")
+@pytest.mark.full
 @pytest.mark.parametrize("workers", [0, 1, 2])
 def test_dask(benchmark, workers):
     loop = paper_loop(compiled_fis=True)

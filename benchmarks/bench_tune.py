@@ -16,6 +16,7 @@ import pytest
 from spherectl.motor import _numba_plant as nbp
 from spherectl.tuning import population_plan, search_space, training_set, tune
 
+pytestmark = pytest.mark.full  # budget-120 (or 1000) tuning runs
 FULL = os.environ.get("SPHERECTL_BENCH_FULL") == "1"
 TRAIN = training_set()  # 8 scenarios x 8 s at 1 kHz
 STEPS = round(TRAIN.T / TRAIN.dt) + 1

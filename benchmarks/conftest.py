@@ -1,7 +1,10 @@
 """pytest configuration of the benchmarks (pytest-benchmark).
 
 ``python -m pytest benchmarks --benchmark-only`` collects the ``bench_*.py``
-files here (pytest's default pattern is ``test_*.py``). Warm-up is on unless
+files once (``python_files`` in ``pyproject.toml`` lists ``bench_*.py``) and
+runs the quick set (a few minutes). Benchmarks marked ``full`` (the main job
+run five times, the tuner, 10,000-run batches, Dask clusters, the compiled
+Monte Carlo) are deselected unless ``--bench-full`` is given. Warm-up is on unless
 ``--benchmark-warmup`` is given explicitly, and a session fixture compiles the
 numba kernels (plant step, FIS) before the first benchmark starts, so that
 compilation never lands in a measured round. Numbers are only comparable as
@@ -14,15 +17,30 @@ import warnings
 import pytest
 
 
-def pytest_collect_file(file_path, parent):
-    """Collect ``bench_*.py`` as test modules (their tests are named ``test_*``)."""
-    if file_path.suffix == ".py" and file_path.name.startswith("bench_"):
-        return pytest.Module.from_parent(parent, path=file_path)
-    return None
+def pytest_addoption(parser):
+    parser.addoption("--bench-full", action="store_true", default=False,
+                     help="also run the benchmarks marked 'full' (tens of minutes; see README 'Speed')")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Deselect the ``full`` benchmarks unless ``--bench-full`` (reported as deselected, not skipped)."""
+    if config.getoption("--bench-full"):
+        return
+    full = [it for it in items if it.get_closest_marker("full") is not None]
+    if full:
+        config.hook.pytest_deselected(items=full)
+        items[:] = [it for it in items if it.get_closest_marker("full") is None]
+
+
+def pytest_report_header(config):
+    if not config.getoption("--bench-full"):
+        return "benchmarks: quick set (the 'full' set runs with --bench-full)"
+    return "benchmarks: quick and full sets"
 
 
 def pytest_configure(config):
     """Turn pytest-benchmark's warm-up on by default (its own default is on for PyPy only)."""
+    config.addinivalue_line("markers", "full: long benchmark, run only with --bench-full")
     given = any(str(a).startswith("--benchmark-warmup") and not str(a).startswith("--benchmark-warmup-iter")
                 for a in config.invocation_params.args)
     if not given and hasattr(config.option, "benchmark_warmup"):

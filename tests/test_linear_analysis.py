@@ -111,3 +111,17 @@ def test_fuzzy_presets_smooth_parts_have_sane_margins(name):
     m = preset_margins(name)
     assert m["min_pm"] > 45.0 and m["min_gm_up"] > 2.0
     assert m["max_radius"] <= 1.0 + 1e-9  # no unstable closed-loop pole at any default orientation
+
+
+@pytest.mark.parametrize("dt", [0, 1e-3, True])
+def test_batched_frequency_response_matches_python_control(dt):
+    """_freq (one batched solve over all frequencies) equals python-control's own evaluation of the system."""
+    from spherectl.analysis.linear import _freq
+
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(9, 9)) * (0.1 if dt else 1.0)
+    sys = control.ss(A, rng.normal(size=(9, 1)), rng.normal(size=(1, 9)), [[0.3]], dt=dt)
+    step = 1.0 if dt is True else float(dt)
+    w = np.geomspace(1e-2, (np.pi / step) * 0.99 if dt else 1e4, 300)
+    resp = control.frequency_response(sys, w)
+    np.testing.assert_allclose(_freq(sys, w), np.squeeze(resp.complex), rtol=1e-9, atol=1e-12)

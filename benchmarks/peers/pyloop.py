@@ -52,6 +52,11 @@ class LoopMath:
             self.fis = eq.fis
             self.k_e, self.k_d, self.k_u = ([float(v) for v in a] for a in (eq.k_e, eq.k_d, eq.k_u))
             (self.e_lo, self.e_hi), (self.d_lo, self.d_hi) = eq.fis.input_ranges
+            # which error rate each block reads (the preset's fis_edot / switch_edot): the measured
+            # qd_dot - qdot ("edot") or the filtered derivative ("edot_f", through S_f)
+            inputs = {s.name: list(s.input_labels) for s in loop.syslist}
+            self.fis_filtered = "edot_f[0]" in inputs["equivalent"]
+            self.switch_filtered = "S_f[0]" in inputs["switching"]
         else:
             eq = k["equivalent"]
             Ia_n, Ip_n, fr_n, mgl_n = coefficients(eq.params)
@@ -117,12 +122,15 @@ class LoopMath:
 
     def _proposed(self, ref, x, xf):
         e = [ref[i] - x[i] for i in range(3)]
-        ed = [(e[i] - xf[i]) / self.tau_f for i in range(3)]
-        S = [ed[i] + self.lam[i] * e[i] for i in range(3)]
+        ed_f = [(e[i] - xf[i]) / self.tau_f for i in range(3)]      # s/(tau_f s + 1) e
+        ed_m = [ref[3 + i] - x[3 + i] for i in range(3)]            # qd_dot - qdot
+        ed_fis = ed_f if self.fis_filtered else ed_m
+        ed_sw = ed_f if self.switch_filtered else ed_m
+        S = [ed_sw[i] + self.lam[i] * e[i] for i in range(3)]
         tau = []
         for i in range(3):
             v0 = min(max(self.k_e[i] * e[i], self.e_lo), self.e_hi)
-            v1 = min(max(self.k_d[i] * ed[i], self.d_lo), self.d_hi)
+            v1 = min(max(self.k_d[i] * ed_fis[i], self.d_lo), self.d_hi)
             tau.append(self.k_u[i] * self.fis(v0, v1) + self._switch(S[i], i))
         return tau
 

@@ -128,17 +128,40 @@ def axis_margins(T):
     return out
 
 
+def _sample_time(L):
+    """``L.dt`` as a float: 0 for continuous (``0``/``None``), 1.0 for an unspecified sampled ``True``.
+
+    (``L.dt in (0, None, True)`` would take ``dt = 1.0`` for ``True``: ``1.0 == True``.)
+    """
+    if L.dt is None or L.dt is False:
+        return 0.0
+    if L.dt is True:
+        return 1.0
+    return float(L.dt)
+
+
 def _freq(L, w):
-    """Frequency response of a SISO system at ``w`` (rad/s): ``L(jw)`` or ``L(exp(jw dt))``."""
-    dt = 0 if L.dt in (0, None) else (1.0 if L.dt is True else float(L.dt))
+    """Frequency response of a SISO system at ``w`` (rad/s): ``L(jw)`` or ``L(exp(jw dt))``.
+
+    All frequencies at once: one batched ``(zI - A) X = B`` solve over the
+    stacked frequencies (what ``control.frequency_response`` returns, without
+    its per-point Python loop over a MIMO evaluation).
+    """
+    dt = _sample_time(L)
     A, B, C, D = (np.asarray(m, float) for m in (L.A, L.B, L.C, L.D))
     w = np.atleast_1d(np.asarray(w, float))
     z = np.exp(1j * w * dt) if dt else 1j * w
     n = A.shape[0]
     if n == 0:
         return np.full(w.shape, D[0, 0], complex)
-    I = np.eye(n)
-    return np.array([(C @ np.linalg.solve(zi * I - A, B))[0, 0] + D[0, 0] for zi in z])
+    out = np.empty(w.shape, complex)
+    step = max(1, 2 ** 22 // (16 * n * n))  # frequencies per batched solve (about 4 MB of matrices)
+    for k in range(0, z.size, step):
+        zk = z[k:k + step]
+        M = zk[:, None, None] * np.eye(n) - A  # (m, n, n)
+        X = np.linalg.solve(M, np.broadcast_to(B[:, :1], (zk.size, n, 1)))
+        out[k:k + step] = (C[0] @ X[..., 0].T) + D[0, 0]
+    return out
 
 
 def _margins(L, w_min=1e-6, n=3000):
@@ -153,7 +176,7 @@ def _margins(L, w_min=1e-6, n=3000):
     """
     from scipy.optimize import brentq
 
-    dt = 0 if L.dt in (0, None) else (1.0 if L.dt is True else float(L.dt))
+    dt = _sample_time(L)
     w_hi = np.pi / dt * (1 - 1e-9) if dt else 1e6
     w = np.geomspace(max(w_min, 1e-3), w_hi, n)
     H = _freq(L, w)

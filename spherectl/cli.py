@@ -1,8 +1,17 @@
-"""The ``spherectl`` command line: reproduce the paper, simulate a loop, inspect a FIS.
+"""The ``spherectl`` command line: reproduce the paper, simulate a loop, inspect a FIS, tune presets.
 
-Every output path is checked before any work starts (an unwritable or
-invalid ``--csv``, ``--plot`` or ``--out`` is a usage error, exit code 2),
-and the paths printed are the paths written.
+Output paths follow one policy in every command, checked before any work
+starts (a violation is a usage error, exit code 2):
+
+* a file named by an option (``simulate --csv/--plot``, ``fis plot/export
+  --out``, ``tune --out``) must have the option's suffix, lie in an existing
+  writable folder, and is not overwritten unless ``--force`` is given;
+* an output folder (``reproduce --out``) is created if its parent folder
+  exists (a missing parent is refused, nothing is created elsewhere) and is
+  reused if it exists.
+
+The paths printed are the paths written. ``python -m spherectl`` runs the same
+command.
 """
 from __future__ import annotations
 
@@ -16,22 +25,26 @@ from .tuning.cli import add_tune_command
 
 EPILOG = """examples:
   spherectl reproduce --out results
-  spherectl simulate --controller proposed --noise 0.4 --uncertainty 0.3 --T 8 --plot run.png --csv run.csv
+  spherectl simulate --controller proposed --noise 0.4 --uncertainty 0.3 --duration 8 --plot run.png --csv run.csv
   spherectl fis show
+  spherectl tune --preset smc-bl --budget 200 --out gains.json
   spherectl COMMAND --help     (options and defaults of one command)
+
+Output files are never overwritten without --force; a missing parent folder is a usage error.
 """
 
 REPRODUCE_EPILOG = """examples:
   spherectl reproduce --out results
   spherectl reproduce --out /tmp/smoke --quick
   spherectl reproduce --out results --jobs 1 --no-tuned
+  spherectl reproduce --out results --json     (the claims and their verdicts as JSON on stdout)
 """
 
 SIMULATE_EPILOG = """examples:
   spherectl simulate --controller proposed --radius 20 --period 4 --noise 0.4 --uncertainty 0.3 \\
-                     --T 8 --plot run.png --csv run.csv
-  spherectl simulate --controller smc --dt 0.001 --T 2 --csv smc.csv
-  spherectl simulate --controller smc-bl --gain lam=30 --gain K=0.01
+                     --duration 8 --plot run.png --csv run.csv
+  spherectl simulate --controller smc --dt 0.001 --duration 2 --csv smc.csv --force
+  spherectl simulate --controller smc-bl --gain lam=30 --gain K=0.01 --json
 
 The CSV has one row per sample; its header names each column with its SI unit,
 e.g. "t (s)", "q[0] (rad)", "tau[2] (N m)"; values have 7 significant digits.
@@ -56,6 +69,23 @@ SIGNAL_UNITS = {
 
 CSV_FORMAT = "%.7g"
 
+#: Unit of each printed scenario metric (``spherectl simulate``), by name.
+METRIC_UNITS = {"energy": "N^2 m^2 s", "chatter_tv": "N m/s", "chatter_hf": "(fraction of power above 20 Hz)",
+                "max_tau": "N m", "rms_tau_eq": "N m", "rms_tau_ideal": "N m", "rms_tau_diff": "N m"}
+
+
+def metric_unit(name):
+    """Unit of a printed metric: from :data:`METRIC_UNITS`, else from its name (``*_deg``: deg, ``*_s``: s)."""
+    if name in METRIC_UNITS:
+        return METRIC_UNITS[name]
+    if name.endswith("_deg"):
+        return "deg"
+    if name.endswith("_s") or name.startswith("t_"):
+        return "s"
+    if name.startswith("tau") or "_tau" in name:
+        return "N m"
+    return ""
+
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
     """Shows each option's default (when it has a value) and keeps the examples' line breaks."""
@@ -65,7 +95,7 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         if "%(default)" in text or not action.option_strings:
             return text
         if action.default is None or action.default is False or action.default == [] \
-                or action.default is argparse.SUPPRESS:
+                or action.default is argparse.SUPPRESS or action.default is True or action.default == "":
             return text
         return f"{text} (default: %(default)s)"
 
@@ -113,17 +143,19 @@ def build_parser():
                        description="Run the paper's experiments and write figures (PNG, SVG), results.csv\n"
                                    "and report.md into a folder.",
                        epilog=REPRODUCE_EPILOG, formatter_class=_Formatter)
-    r.add_argument("--out", default="results", help="output folder (created; an existing folder is reused)")
+    r.add_argument("--out", default="results",
+                   help="output folder (created if its parent folder exists; an existing folder is reused)")
     r.add_argument("--quick", action="store_true", help="short horizons (smoke test; numbers are not the published ones)")
     r.add_argument("--no-actuator", action="store_true", help="skip the coil-current experiment")
     t = r.add_mutually_exclusive_group()
-    t.add_argument("--tuned", dest="tuned", action="store_const", const=True, default="auto",
-                   help="run the tuned comparison of every preset, even on the NumPy engine (about a minute more); "
-                        "auto: only with numba")
-    t.add_argument("--no-tuned", dest="tuned", action="store_const", const=False, help="skip the tuned comparison")
+    t.add_argument("--tuned", dest="tuned", action="store_const", const=True, default=True,
+                   help="run the tuned comparison of every preset (the default: the complete job)")
+    t.add_argument("--no-tuned", dest="tuned", action="store_const", const=False,
+                   help="skip the tuned comparison (on the NumPy engine it is about two thirds of the time)")
     r.add_argument("--jobs", type=_jobs, default="auto",
                    help="worker processes ('auto': one per CPU; 1: everything in this process); "
                         "the numbers do not depend on it")
+    r.add_argument("--json", action="store_true", help="print the claims, verdicts and files written as JSON")
     r.set_defaults(parser=r)
 
     s = sub.add_parser("simulate", help="simulate one closed loop on the circle reference",
@@ -139,12 +171,15 @@ def build_parser():
     s.add_argument("--uncertainty", type=float, default=0.0, help="relative plant inertia error (e.g. 0.3)")
     s.add_argument("--seed", type=int, default=1, help="noise seed")
     s.add_argument("--dt", type=_positive(), default=1e-3, help="sample time (s)")
-    s.add_argument("--T", type=_positive(), default=8.0, help="horizon (s)")
-    s.add_argument("--t-start", type=_nonneg, default=None, help="metrics from this time on (s); default T/2")
+    s.add_argument("--duration", type=_positive(), default=8.0, help="simulated time (s)")
+    s.add_argument("--T", dest="duration", type=_positive(), help=argparse.SUPPRESS)  # 0.2 spelling, kept
+    s.add_argument("--t-start", type=_nonneg, default=None, help="metrics from this time on (s); default duration/2")
     s.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
                    help="override a preset gain, e.g. --gain lam=30 (repeatable)")
     s.add_argument("--plot", metavar="FILE", help="write the tracking figure (" + ", ".join(FIGURE_FORMATS) + ")")
-    s.add_argument("--csv", metavar="FILE", help="write the time series as CSV (SI units in the header)")
+    s.add_argument("--csv", metavar="FILE", help="write the time series as CSV (.csv; SI units in the header)")
+    s.add_argument("--force", action="store_true", help="overwrite existing --csv / --plot files")
+    s.add_argument("--json", action="store_true", help="print the metrics (with units) and files written as JSON")
     s.set_defaults(parser=s)
 
     f = sub.add_parser("fis", help="show, plot or export the paper's fuzzy inference system",
@@ -156,9 +191,9 @@ def build_parser():
     f.add_argument("--out", metavar="FILE",
                    help="output file (plot: " + ", ".join(FIGURE_FORMATS) + ", default fis_surface.png; "
                         "export: .fis, default paper.fis)")
-    f.add_argument("--force", action="store_true", help="export: overwrite an existing file")
+    f.add_argument("--force", action="store_true", help="plot, export: overwrite an existing file")
     f.set_defaults(parser=f)
-    add_tune_command(sub)  # `spherectl tune` (issue 11): parser and handler live in spherectl/tuning/cli.py
+    add_tune_command(sub, _Formatter)  # `spherectl tune` (issue 11): parser and handler live in spherectl/tuning/cli.py
     return p
 
 
@@ -174,14 +209,15 @@ def _probe_dir(d):
     return True
 
 
-def check_output_file(path, option, suffixes=None):
+def check_output_file(path, option, suffixes=None, *, force=True):
     """Check that ``path`` can be written as a file; returns it as a :class:`Path`.
 
     Raises
     ------
     ValueError
         Naming ``option`` and why: empty, a directory, a missing or
-        unwritable parent folder, or a suffix not in ``suffixes``.
+        unwritable parent folder, a suffix not in ``suffixes``, or an
+        existing file when ``force`` is false.
     """
     if path is None:
         return None
@@ -197,23 +233,30 @@ def check_output_file(path, option, suffixes=None):
         raise ValueError(f"{option} {path!r}: folder {str(parent)!r} does not exist")
     if not _probe_dir(parent) or (p.exists() and not os.access(p, os.W_OK)):
         raise ValueError(f"{option} {path!r}: cannot write in folder {str(parent)!r}")
+    if p.exists() and not force:
+        raise ValueError(f"{option} {str(p)!r} exists; pass --force to overwrite it")
     return p
 
 
 def check_output_dir(path, option):
-    """Check that ``path`` is, or can be created as, a writable folder; returns it as a :class:`Path`."""
+    """Check that ``path`` is a writable folder, or can be created in an existing one; returns a :class:`Path`.
+
+    Only the last component is created (by the command, later): a missing parent folder is refused, so a
+    typo never creates a tree of folders somewhere.
+    """
     if not str(path).strip():
         raise ValueError(f"{option} must be a folder name, got an empty string (use '.' for the current folder)")
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise ValueError(f"{option} {path!r} exists and is not a folder")
-    existing = p
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        raise ValueError(f"{option} {path!r}: {str(existing)!r} is not a folder")
-    if not _probe_dir(existing):
-        raise ValueError(f"{option} {path!r}: cannot write in folder {str(existing)!r}")
+    target = p if p.exists() else (p.parent if str(p.parent) else Path("."))
+    if not target.exists():
+        raise ValueError(f"{option} {path!r}: folder {str(target)!r} does not exist (create it first; only the "
+                         f"last folder of the path is created)")
+    if not target.is_dir():
+        raise ValueError(f"{option} {path!r}: {str(target)!r} is not a folder")
+    if not _probe_dir(target):
+        raise ValueError(f"{option} {path!r}: cannot write in folder {str(target)!r}")
     return p
 
 
@@ -251,36 +294,62 @@ def write_csv(resp, path):
 
 
 def _simulate(args, parser):
-    from .experiments.scenario import Scenario, run
-
     try:
-        csv_path = check_output_file(args.csv, "--csv")
-        plot_path = check_output_file(args.plot, "--plot", FIGURE_FORMATS)
+        csv_path = check_output_file(args.csv, "--csv", (".csv",), force=args.force)
+        plot_path = check_output_file(args.plot, "--plot", FIGURE_FORMATS, force=args.force)
     except ValueError as exc:
         parser.error(str(exc))
-    t_start = args.T / 2 if args.t_start is None else args.t_start
+    if not args.json:
+        _say(f"simulating {args.controller} for {args.duration:g} s (the first run of a loop structure compiles "
+             "its step; later runs start at once)")
+    from .experiments.scenario import Scenario, run
+
+    T = args.duration
+    t_start = T / 2 if args.t_start is None else args.t_start
     try:
         sc = Scenario("cli", args.controller, gains=_parse_gains(args.gain, parser), uncertainty=args.uncertainty,
                       noise_fraction=args.noise, seed=args.seed, radius_deg=args.radius, period=args.period,
-                      dt=args.dt, T=args.T, t_start=t_start)
+                      dt=args.dt, T=T, t_start=t_start)
         res = run(sc)
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
-    for k, v in res.metrics.items():
-        print(f"{k:12s} {v:.6g}" if isinstance(v, float) else f"{k:12s} {v}")
-    if res.response is None:
-        return 1
-    if csv_path:
+    written = []
+    if res.response is not None and csv_path:
         write_csv(res.response, csv_path)
-        print(f"wrote {csv_path}")
-    if plot_path:
+        written.append(str(csv_path))
+    if res.response is not None and plot_path:
         from .plotting import plot_tracking
 
         title = (f"{args.controller} on a {args.radius:g} deg circle (period {args.period:g} s), "
                  f"uncertainty {args.uncertainty:g}, noise {args.noise:g}")
         plot_tracking(res.response, title=title).savefig(plot_path, dpi=130)
-        print(f"wrote {plot_path}")
-    return 0
+        written.append(str(plot_path))
+    if args.json:
+        import json
+
+        metrics = {k: (v if not isinstance(v, float) or np_isfinite(v) else str(v)) for k, v in res.metrics.items()}
+        print(json.dumps({"controller": args.controller, "duration_s": T, "metrics": metrics,
+                          "units": {k: metric_unit(k) for k in res.metrics if metric_unit(k)},
+                          "files": written}, indent=2))
+    else:
+        for k, v in res.metrics.items():
+            unit = metric_unit(k) if isinstance(v, float) else ""
+            print(f"{k:12s} {v:.6g} {unit}".rstrip() if isinstance(v, float) else f"{k:12s} {v}")
+        for f in written:
+            print(f"wrote {f}")
+    return 1 if res.response is None else 0
+
+
+def np_isfinite(v):
+    """``math.isfinite`` for the JSON output (inf/NaN are written as strings: JSON has no such numbers)."""
+    import math
+
+    return math.isfinite(v)
+
+
+def _say(msg):
+    """A progress line on stderr, flushed at once (stdout stays for results)."""
+    print(msg, file=sys.stderr, flush=True)
 
 
 def table2_text(lut):
@@ -301,13 +370,11 @@ def _fis(args, parser):
 
     try:
         if args.action == "plot":
-            out = check_output_file(args.out or "fis_surface.png", "--out", FIGURE_FORMATS)
+            out = check_output_file(args.out or "fis_surface.png", "--out", FIGURE_FORMATS, force=args.force)
         elif args.action == "export":
             if args.table2:
                 parser.error("export writes MATLAB .fis files of Mamdani systems; the Table 2 lookup has none")
-            out = check_output_file(args.out or "paper.fis", "--out", (".fis",))
-            if out.exists() and not args.force:
-                parser.error(f"--out {str(out)!r} exists; pass --force to overwrite it")
+            out = check_output_file(args.out or "paper.fis", "--out", (".fis",), force=args.force)
     except ValueError as exc:
         parser.error(str(exc))
     fis = fuzzy.paper_table2() if args.table2 else fuzzy.paper_fis()
@@ -346,13 +413,22 @@ def _jobs(text):
 
 
 def _reproduce(args, parser):
-    from .experiments.reproduce import reproduce
-
     try:
         out = check_output_dir(args.out, "--out")
     except ValueError as exc:
         parser.error(str(exc))
-    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator, tuned=args.tuned, jobs=args.jobs)
+    _say(f"spherectl reproduce: writing into {out}/ (loading the experiments)")
+    from .experiments.reproduce import reproduce
+
+    log = (lambda *a: print(*a, file=sys.stderr, flush=True)) if args.json else (lambda *a: print(*a, flush=True))
+    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator, tuned=args.tuned, jobs=args.jobs, log=log)
+    if args.json:
+        import json
+
+        print(json.dumps({"out": str(out), "claims": [{"claim": c["claim"], "verdict": c["verdict"]}
+                                                      for c in res["claims"]],
+                          "files": res["files"], "report": str(out / "report.md")}, indent=2, default=str))
+        return 0
     print()
     for c in res["claims"]:
         print(f"claim {c['claim']}: {c['verdict']}")
@@ -368,7 +444,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "handler", None) is not None:  # sub-commands registered with a handler (spherectl tune)
-        return args.handler(args, parser)
+        return args.handler(args, getattr(args, "parser", parser))
     sub = args.parser  # usage errors after parsing show the subcommand's usage
     if args.command == "reproduce":
         return _reproduce(args, sub)

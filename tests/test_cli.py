@@ -52,7 +52,7 @@ from spherectl import cli  # noqa: E402
 
 SNAPSHOTS = Path(__file__).parent / "fixtures" / "cli_help"
 HELP_CASES = {"main": ["--help"], "reproduce": ["reproduce", "--help"], "simulate": ["simulate", "--help"],
-              "fis": ["fis", "--help"]}
+              "fis": ["fis", "--help"], "tune": ["tune", "--help"]}
 
 
 def _help(argv, capsys):
@@ -88,7 +88,7 @@ def test_help_snapshot(case, capsys, fixed_help):
 
 def test_help_shows_defaults_and_keeps_examples_per_command(capsys, fixed_help):
     sim = _help(["simulate", "--help"], capsys)
-    for option, default in [("--dt", "0.001"), ("--T", "8.0"), ("--radius", "20.0"), ("--controller", "proposed"),
+    for option, default in [("--dt", "0.001"), ("--duration", "8.0"), ("--radius", "20.0"), ("--controller", "proposed"),
                             ("--noise", "0.0"), ("--seed", "1")]:
         line = next(ln for ln in sim.splitlines() if ln.strip().startswith(option))
         block = sim[sim.index(line):].split("\n  --")[0]
@@ -211,3 +211,98 @@ def test_reproduce_tuned_and_no_tuned_exclude_each_other(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["reproduce", "--tuned", "--no-tuned"])
     assert exc.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------- issue 25 / issue 24 items 18-19
+def test_tune_help_is_plain_text_with_examples_and_colon_defaults(capsys, fixed_help):
+    text = _help(["tune", "--help"], capsys)
+    assert "``" not in text and ":func:" not in text and "::" not in text  # no reST
+    assert "examples:" in text and "spherectl tune --preset" in text
+    assert "(default: 1000)" in text and "(default 1000)" not in text and "(default: )" not in text
+    for cmd in ("simulate", "reproduce", "fis"):
+        assert "(default " not in _help([cmd, "--help"], capsys)  # one spelling everywhere
+
+
+def test_duration_option_and_hidden_T_alias(tmp_path, capsys):
+    text = _help(["simulate", "--help"], capsys)
+    assert "--duration" in text and "--T " not in text
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main(["simulate", "--controller", "pid", "--duration", "0.2", "--csv", str(a)]) == 0
+    assert main(["simulate", "--controller", "pid", "--T", "0.2", "--csv", str(b)]) == 0
+    assert a.read_text() == b.read_text() and len(a.read_text().splitlines()) == 1 + 201
+
+
+def test_printed_metrics_have_units_and_json_matches_them(capsys):
+    import json
+
+    assert main(["simulate", "--controller", "pid", "--duration", "0.2"]) == 0
+    lines = {ln.split()[0]: ln.split()[1:] for ln in capsys.readouterr().out.splitlines() if ln.strip()}
+    assert lines["rms_e_deg"][1] == "deg" and lines["max_tau"][1:] == ["N", "m"]
+    assert lines["energy"][1] == "N^2" and lines["status"] == ["ok"]
+    assert main(["simulate", "--controller", "pid", "--duration", "0.2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["units"]["rms_e_deg"] == "deg" and doc["metrics"]["status"] == "ok"
+    assert float(lines["rms_e_deg"][0]) == pytest.approx(doc["metrics"]["rms_e_deg"], rel=1e-5)
+
+
+def test_python_dash_m_spherectl_runs_the_cli():
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-m", "spherectl", "--version"], capture_output=True, text=True,
+                         timeout=120, env={**os.environ, "PYTHONPATH": str(Path(spherectl.__file__).parents[1])})
+    assert out.returncode == 0 and out.stdout.split()[:2] == ["spherectl", spherectl.__version__]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--csv", "{tmp}/run.txt"], "must end in one of .csv"),          # issue 24 item 18: suffix
+    (["simulate", "--csv", "{tmp}/old.csv"], "exists; pass --force"),           # issue 24 item 18: overwrite
+    (["simulate", "--plot", "{tmp}/old.png"], "exists; pass --force"),
+    (["fis", "plot", "--out", "{tmp}/old.png"], "exists; pass --force"),
+    (["tune", "--budget", "10", "--out", "{tmp}/old.json"], "exists; pass --force"),
+    (["tune", "--budget", "10", "--out", "{tmp}/gains.txt"], "must end in one of .json"),
+    (["reproduce", "--out", "{tmp}/nonexistent/deep/path"], "does not exist"),  # issue 24 item 19
+])
+def test_one_output_policy_for_every_command(argv, message, tmp_path, capsys, no_simulation, monkeypatch):
+    """Existing files need --force in every command; a folder's missing parent is a usage error; no work."""
+    import importlib
+
+    monkeypatch.setattr(importlib.import_module("spherectl.tuning.tune"), "tune_presets",
+                        lambda *a, **k: (_ for _ in ()).throw(AssertionError("tuning started")))
+    for name in ("old.csv", "old.png", "old.json"):
+        (tmp_path / name).write_text("keep me")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2 and message in capsys.readouterr().err
+    assert all((tmp_path / n).read_text() == "keep me" for n in ("old.csv", "old.png", "old.json"))
+    assert not (tmp_path / "nonexistent").exists()
+
+
+def test_force_overwrites_and_a_new_last_folder_is_created(tmp_path, capsys):
+    old = tmp_path / "old.csv"
+    old.write_text("keep me")
+    assert main(["simulate", "--controller", "pid", "--duration", "0.1", "--csv", str(old), "--force"]) == 0
+    assert old.read_text().startswith("t (s)")
+    assert cli.check_output_dir(str(tmp_path / "new"), "--out") == tmp_path / "new"  # one level: allowed
+
+
+def test_reproduce_prints_what_it_does_first(tmp_path, capsys, monkeypatch):
+    """The first line names the work (stderr, flushed) before the experiments are even imported."""
+    import importlib
+
+    mod = importlib.import_module("spherectl.experiments.reproduce")
+    seen = {}
+
+    def fake(out, **kw):
+        seen["err"] = capsys.readouterr().err
+        seen["kw"] = kw
+        return {"claims": [{"claim": 1, "verdict": "supported"}], "files": []}
+
+    monkeypatch.setattr(mod, "reproduce", fake)
+    assert main(["reproduce", "--out", str(tmp_path / "r")]) == 0
+    assert "spherectl reproduce: writing into" in seen["err"]
+    assert seen["kw"]["tuned"] is True  # the complete job by default
+    assert main(["reproduce", "--out", str(tmp_path / "r"), "--json"]) == 0
+    import json
+
+    assert json.loads(capsys.readouterr().out)["claims"] == [{"claim": 1, "verdict": "supported"}]

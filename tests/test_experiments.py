@@ -33,6 +33,7 @@ def test_reference_torque_is_the_inverse_dynamics_of_the_circle():
     assert np.all(np.abs(tau.mean(0)[:2]) < 1e-3 * np.abs(tau).max())
 
 
+@pytest.mark.slow
 def test_comparison_table_rerun_gives_identical_csv():
     scen = [s.replace(T=0.6, t_start=0.3) for s in comparison_scenarios()][::3]
     a = table_csv(run_table(scen))
@@ -87,6 +88,7 @@ def test_verdicts_follow_the_numbers():
     assert claim_verdicts(table, lam_ok, few)[3]["verdict"] == "holds"
 
 
+@pytest.mark.slow
 def test_reproduce_quick_writes_everything_and_its_csv_reruns_identically(tmp_path):
     res = reproduce(tmp_path, quick=True, log=lambda *a: None, actuator=False)
     for name in ("results.csv", "report.md", "fig1_proposed_nominal.png", "fig2_smc_uncertain_noise.svg",

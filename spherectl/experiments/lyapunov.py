@@ -115,15 +115,19 @@ def _trajectory(result):
             "tau_sw": tau_sw, "gamma": k.gamma}
 
 
-def _wilson(k, n, z=1.96):
-    """95 % Wilson score interval of a proportion ``k / n`` (NaNs for ``n = 0``)."""
+def _wilson(k, n, confidence=0.95):
+    """Wilson score interval of a proportion ``k / n`` (NaNs for ``n = 0``).
+
+    :func:`scipy.stats.binomtest` ``(k, n).proportion_ci(method="wilson")`` (no
+    continuity correction; ``z = norm.ppf(0.975) = 1.95996...``, where the
+    hand-written form before used 1.96: the bounds move in the 5th digit).
+    """
     if n == 0:
         return float("nan"), float("nan")
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return float(mid - half), float(mid + half)
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def paper_lyapunov(result, fit_result=None, *, band=0.0):

@@ -49,7 +49,7 @@ def _md_table(rows, cols, fmt=None):
     return head + body
 
 
-def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1):
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned=True, jobs=1):
     """Run every experiment and write the results.
 
     Parameters
@@ -63,11 +63,11 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         Progress messages (``print`` by default; pass ``lambda *a: None`` to silence).
     actuator : bool
         Include the coil-current (torque model) experiment.
-    tuned : {"auto", True, False}
-        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
-        ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it about triples the run time (76 runs of 8 s per preset), so it is then skipped with a
-        message and a report note (pass ``True`` to run it).
+    tuned : {True, False, "auto"}
+        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode;
+        76 runs of 8 s per preset). Default ``True``: the complete job. ``"auto"``: only when the compiled
+        loop step can run (numba installed and not switched off), skipped with a message and a report note
+        on the NumPy engine, where it about triples the run time.
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
         here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
@@ -102,6 +102,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
     def note(msg):
         log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
+
+    note(_plan_line(quick, run_tuned, actuator, jobs))
 
     # --- the tasks: independent pieces, each writing its own figures ------------------------------
     tasks = []
@@ -149,6 +151,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         else:
             note(f"{key} done")
 
+    note(f"{len(tasks)} tasks on {rt.default_jobs() if jobs == 'auto' else jobs} worker process(es); "
+         "a line per finished task follows")
     got = rt.run_tasks(tasks, jobs, done=done)
     files = [f for r in got.values() if isinstance(r, dict) for f in r.get("files", [])]
 
@@ -199,6 +203,20 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
 
 FUZZY_PRESETS = ("proposed", "proposed-adaptive")
+
+
+def _plan_line(quick, run_tuned, actuator, jobs):
+    """The first progress line: what runs, on which engine, and whether loop steps are compiled first."""
+    from .._backend import use_numba
+
+    parts = ["comparison table (6 presets x 4 conditions)", "lambda sweeps", "claim 4 (Lyapunov)", "margins",
+             "FIS"] + (["coil-current limits"] if actuator else []) + (["tuned comparison"] if run_tuned else [])
+    what = ("quick smoke run (1 s horizons): " if quick else "") + ", ".join(parts)
+    if use_numba():
+        engine = "engine: compiled loop step (numba); compiling the loop steps (first run only, then cached)"
+    else:
+        engine = "engine: NumPy (install the 'fast' extra for the compiled loop step)"
+    return f"running {what}; {engine}"
 
 
 def _tuned_section(table, markdown):

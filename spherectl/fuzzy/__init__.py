@@ -17,7 +17,7 @@ Examples
 """
 from .defuzz import (AggregatedSet, bisector, centroid, defuzzify, largest_of_maximum, mean_of_maximum,
                      smallest_of_maximum, weighted_average)
-from .fis_io import read_fis, write_fis
+from .fis_io import FisNameWarning, read_fis, write_fis
 from .inference import Constant, Linear, MamdaniFIS, SugenoFIS, SugenoOutput
 from .interop import to_skfuzzy
 from .lookup import LookupFIS
@@ -36,6 +36,6 @@ __all__ = [
     "SugenoOutput", "Trapezoid", "Triangle", "ZShape", "bisector", "centroid", "defuzzify",
     "evenly_spaced_triangles", "largest_of_maximum", "load_table1", "load_table2", "mean_of_maximum",
     "paper_fis", "paper_table2", "parse_rule", "parse_rules", "plot_rule_firing", "plot_surface",
-    "plot_variable", "read_fis", "rule_table", "smallest_of_maximum", "table2_discrepancy", "to_skfuzzy",
+    "plot_variable", "read_fis", "FisNameWarning", "rule_table", "smallest_of_maximum", "table2_discrepancy", "to_skfuzzy",
     "weighted_average", "write_fis",
 ]

@@ -17,11 +17,14 @@ def check_name(name, what: str) -> str:
     return name
 
 
-def universe(value, what: str) -> tuple[float, float]:
+def universe(value, what: str, *, allow_point: bool = False) -> tuple[float, float]:
+    """A ``(lo, hi)`` pair with ``lo < hi`` (``lo <= hi`` with ``allow_point``: a Sugeno output's range)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
         raise TypeError(f"{what} must be a (lo, hi) pair, got {value!r}")
     lo = real(value[0], f"{what} lo")
     hi = real(value[1], f"{what} hi")
+    if allow_point and lo == hi:
+        return lo, hi
     if not lo < hi:
         raise ValueError(f"{what} is empty: need lo < hi, got lo={lo!r}, hi={hi!r}")
     return lo, hi

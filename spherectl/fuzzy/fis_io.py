@@ -47,7 +47,19 @@ width (``trimf [a a a]``; they have no area), ``gaussmf`` / ``gauss2mf`` with
 Notes
 -----
 * Names and labels are sanitised to identifiers (non-alphanumerics ->
-  ``_``, made unique with a numeric suffix) when read.
+  ``_``, made unique with a numeric suffix) when read; each change is
+  reported by a :class:`FisNameWarning` naming file, line, section and key.
+  A control character (e.g. a NUL byte) in a name is an error.
+* Membership functions are read as MATLAB's ``readfis`` reads them: the
+  ``NumMFs`` lines ``MFk=...`` of a section in file order, positionally. A
+  key repeated within a section (``MF2=`` twice) is therefore the next term
+  (a :class:`FisNameWarning` says so); the count of MF lines must equal
+  ``NumMFs``.
+* A section beyond ``NumInputs`` / ``NumOutputs`` (e.g. ``[Output3]`` with
+  ``NumOutputs=2``) is an error, not ignored.
+* A Sugeno output may have the degenerate range ``[0 0]`` (MATLAB's shipped
+  Sugeno examples do): its range only sets the output when no rule fires
+  (the middle of the range). Inputs and Mamdani outputs need ``lo < hi``.
 * A :class:`MamdaniFIS` with ``defuzz_domain="support"`` is written with its
   output ``Range`` widened to the integration domain, so MATLAB semantics
   (integration over the range) reproduce the same outputs; read back, the
@@ -68,6 +80,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 
 from ._validate import RESERVED_NAMES
 from .inference import MAX_OUTPUT_MAGNITUDE, Constant, Linear, MamdaniFIS, SugenoFIS, SugenoOutput
@@ -77,7 +90,11 @@ from .multi import MultiOutputFIS
 from .rules import Clause, Rule
 from .variables import LinguisticVariable
 
-__all__ = ["read_fis", "write_fis", "MF_TYPES"]
+__all__ = ["read_fis", "write_fis", "MF_TYPES", "FisNameWarning"]
+
+
+class FisNameWarning(UserWarning):
+    """A ``.fis`` name or MF key read differently from how it is written (renamed, or a repeated MF key)."""
 
 
 def _trimf(a, b, c):
@@ -131,6 +148,8 @@ class _Reader:
     def __init__(self, text, label):
         self.label = label
         self.sections = {}  # name -> (line, {key: (line, raw)}) or for Rules: (line, [(line, raw)])
+        self.mf_lines = {}  # section -> [(line, key, raw)] of its MFk lines, in file order
+        self.warnings = []
         self._parse(text)
 
     # -------------------------------------------------------------- errors
@@ -167,6 +186,9 @@ class _Reader:
                 raise self.error(n, cur, None, f"expected key=value, got {line!r}")
             k, v = (t.strip() for t in line.split("=", 1))
             keys = self.sections[cur][1]
+            if re.fullmatch(r"MF\d+", k):  # membership functions are positional (see _mf_entries)
+                self.mf_lines.setdefault(cur, []).append((n, k, v))
+                continue
             if k in keys:
                 raise self.error(n, cur, k, f"duplicate key (first at line {keys[k][0]})")
             keys[k] = (n, v)
@@ -213,12 +235,14 @@ class _Reader:
             out.append(x)
         return out
 
-    def range(self, section):
+    def range(self, section, point=False):
         n, v = self.raw(section, "Range")
         m = re.fullmatch(r"\[([^\]]*)\]", v)
         if not m:
             raise self.error(n, section, "Range", f"expected [lo hi], got {v!r}")
         r = self.numbers(n, section, "Range", m.group(1))
+        if point and len(r) == 2 and r[0] == r[1]:  # a Sugeno output: MATLAB accepts [0 0] (range = default only)
+            return tuple(r)
         if len(r) != 2 or not r[0] < r[1]:
             raise self.error(n, section, "Range", f"expected [lo hi] with lo < hi, got {v!r}")
         return tuple(r)
@@ -233,9 +257,8 @@ class _Reader:
         return v
 
     # -------------------------------------------------------------- variables
-    def mf(self, section, i, role, n_inputs):
-        n, raw = self.raw(section, f"MF{i}")
-        key = f"MF{i}"
+    def mf(self, entry, section, role, n_inputs):
+        n, key, raw = entry
         m = re.fullmatch(r"'([^']*)'\s*:\s*'([^']*)'\s*,\s*\[([^\]]*)\]", raw)
         if not m:
             raise self.error(n, section, key, f"expected 'label':'type',[params], got {raw!r}")
@@ -266,24 +289,53 @@ class _Reader:
             raise self.error(n, section, key, f"{typ} {p} has zero width: an output term needs an area")
         return label, mf
 
+    def name(self, section, key, value, taken, what):
+        """A name read from the file, sanitised to an identifier and made unique, with a warning if changed."""
+        if isinstance(key, tuple):  # (line, "MFk") of a term label
+            line, key = key
+        else:
+            line = self.raw(section, key, "''")[0]
+        bad = [c for c in value if ord(c) < 32 or ord(c) == 127]
+        if bad:
+            raise self.error(line, section, key, f"{what} {value!r} contains control character(s) "
+                             f"{', '.join(repr(c) for c in dict.fromkeys(bad))}")
+        out = _unique(_ident(value), taken)
+        if out != value:
+            self.warnings.append(self.error(line, section, key, f"{what} {value!r} read as {out!r}"
+                                            + (" (the name is taken)" if _ident(value) != out else
+                                               " (names must be Python identifiers)")).args[0])
+        return out
+
+    def _mf_entries(self, section, nmf, n_line):
+        """The section's MF lines in file order: MATLAB's readfis takes the NumMFs MF lines positionally.
+
+        A key repeated within a section (two ``MF2=`` lines) is then the next term, as in MATLAB; the numbering
+        mismatch is reported as a warning. More or fewer MF lines than ``NumMFs`` is an error.
+        """
+        entries = self.mf_lines.get(section, [])
+        if len(entries) != nmf:
+            ln = entries[nmf][0] if len(entries) > nmf else n_line
+            key = entries[nmf][1] if len(entries) > nmf else "NumMFs"
+            raise self.error(ln, section, key, f"{len(entries)} MF lines for NumMFs={nmf} (line {n_line})")
+        for i, (ln, k, _) in enumerate(entries, 1):
+            if k != f"MF{i}":
+                self.warnings.append(self.error(ln, section, k, f"read as MF{i} (MF line number {i} of the section; MATLAB reads "
+                                                "MF lines in order)").args[0])
+        return entries
+
     def variable(self, section, role, n_inputs, taken):
         _, name = self.string(section, "Name", section.lower())
-        name = _unique(_ident(name), taken)
-        rng = self.range(section)
+        name = self.name(section, "Name", name, taken, "variable name")
+        rng = self.range(section, point=role == "sugeno")
         if role == "mamdani" and max(abs(rng[0]), abs(rng[1])) > MAX_OUTPUT_MAGNITUDE:
             raise self.error(self.raw(section, "Range")[0], section, "Range",
                              f"{list(rng)} exceeds {MAX_OUTPUT_MAGNITUDE:g} in magnitude: the defuzzification "
                              "integrals would overflow (rescale the output)")
         n, nmf = self.integer(section, "NumMFs", 0, minimum=0 if role == "input" else 1)
-        keys = self.section(section)[1]
-        for k, (ln, _) in keys.items():
-            mm = re.fullmatch(r"MF(\d+)", k)
-            if mm and not 1 <= int(mm.group(1)) <= nmf:
-                raise self.error(ln, section, k, f"beyond NumMFs={nmf} (line {n})")
         labels, terms = set(), []
-        for i in range(1, nmf + 1):
-            label, mf = self.mf(section, i, role, n_inputs)
-            lab = _unique(_ident(label), labels)
+        for entry in self._mf_entries(section, nmf, n):
+            label, mf = self.mf(entry, section, role, n_inputs)
+            lab = self.name(section, (entry[0], entry[1]), label, labels, "term label")
             terms.append((lab, mf))
         if role == "sugeno":
             return SugenoOutput(name, rng, terms)
@@ -372,8 +424,13 @@ def read_fis(source, **options):
     if typ not in ("mamdani", "sugeno"):
         raise rd.error(n_type, "System", "Type", f"unsupported system type {typ!r} (mamdani or sugeno; "
                        "type-2 systems are not supported)")
-    _, n_in = rd.integer("System", "NumInputs", None, minimum=1)
-    _, n_out = rd.integer("System", "NumOutputs", 1, minimum=1)
+    ln_in, n_in = rd.integer("System", "NumInputs", None, minimum=1)
+    ln_out, n_out = rd.integer("System", "NumOutputs", 1, minimum=1)
+    for sec, (ln, _) in rd.sections.items():  # a section beyond NumInputs / NumOutputs is not silently ignored
+        m = re.fullmatch(r"(Input|Output)(\d+)", sec)
+        if m and not 1 <= int(m.group(2)) <= (n_in if m.group(1) == "Input" else n_out):
+            raise rd.error(ln, sec, None, f"beyond Num{m.group(1)}s={n_in if m.group(1) == 'Input' else n_out} "
+                           f"(line {ln_in if m.group(1) == 'Input' else ln_out} of [System])")
     methods = {k: rd.method(k, typ) for k in ("AndMethod", "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod")}
     taken = set()
     inputs = [rd.variable(f"Input{i}", "input", n_in, taken) for i in range(1, n_in + 1)]
@@ -381,7 +438,9 @@ def read_fis(source, **options):
     outputs = [rd.variable(f"Output{k}", role, n_in, taken) for k in range(1, n_out + 1)]
     per_output = _rules(rd, inputs, outputs)
     _, name = rd.string("System", "Name", "fis")
-    name = _ident(name)
+    name = rd.name("System", "Name", name, set(), "system name")
+    for msg in rd.warnings:
+        warnings.warn(msg, FisNameWarning, stacklevel=2)
     common = dict(and_method=methods["AndMethod"], or_method=methods["OrMethod"],
                   defuzzification=methods["DefuzzMethod"])
     if typ == "mamdani":

@@ -664,7 +664,8 @@ class SugenoOutput:
 
     def __init__(self, name, universe, terms):
         self.name = check_name(name, "variable name")
-        self.universe = _universe(universe, f"universe of variable {name!r}")
+        # a Sugeno output's range only sets the no-rule-fired default (its middle); MATLAB accepts [0 0]
+        self.universe = _universe(universe, f"universe of variable {name!r}", allow_point=True)
         items = list(terms.items()) if hasattr(terms, "items") else list(terms)
         labels = []
         for lab, t in items:

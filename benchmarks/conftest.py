@@ -1,7 +1,8 @@
 """pytest configuration of the benchmarks (pytest-benchmark).
 
 ``python -m pytest benchmarks --benchmark-only`` collects the ``bench_*.py``
-files once (``python_files`` in ``pyproject.toml`` lists ``bench_*.py``) and
+files once (``python_files`` in ``pyproject.toml`` lists ``bench_*.py``; the hook
+below collects them only where ``python_files`` does not) and
 runs the quick set (a few minutes). Benchmarks marked ``full`` (the main job
 run five times, the tuner, 10,000-run batches, Dask clusters, the compiled
 Monte Carlo) are deselected unless ``--bench-full`` is given. Warm-up is on unless
@@ -15,6 +16,21 @@ from __future__ import annotations
 import warnings
 
 import pytest
+
+
+def pytest_collect_file(file_path, parent):
+    """Collect ``bench_*.py`` as test modules, unless ``python_files`` already does (then pytest collects it once).
+
+    ``pyproject.toml`` lists ``bench_*.py`` in ``python_files``; this hook serves a copy of this conftest in a
+    project that does not (e.g. the guide's example), and never collects a file twice.
+    """
+    import fnmatch
+
+    if file_path.suffix != ".py" or not file_path.name.startswith("bench_"):
+        return None
+    if any(fnmatch.fnmatch(file_path.name, pat) for pat in parent.config.getini("python_files")):
+        return None
+    return pytest.Module.from_parent(parent, path=file_path)
 
 
 def pytest_addoption(parser):

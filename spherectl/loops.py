@@ -226,8 +226,52 @@ def _wire(blocks, name, dt=None):
             raise _continuous_sign_error(rough)
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    return check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
+    loop = check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
                                            check_unused=False, dt=common_dt))
+    loop.params = loop_params(blocks)
+    return loop
+
+
+def loop_params(blocks):
+    """Read-only listing of a loop's numeric kernel fields under python-control's ``params`` names.
+
+    ``"block.field"`` (e.g. ``"switching.K"``, ``"surface.lam"``; static and structural fields such as
+    ``dt`` are left out). :func:`closed_loop` sets it as the loop's ``params``, so ``loop.params`` shows
+    the gains; python-control passes it back to each block on every run, which sets each field to the
+    value it already has (block by block: a loop-wide name such as ``"lam"`` is not listed, since its
+    holders may hold derived values, e.g. computed torque's ``kd``). Change a gain with ``params=`` of a
+    call (or build a new loop), not by editing this mapping (it is read-only).
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=1e-3), sc.references.circle(0.35, 4.0, dt=1e-3),
+    ...                       sc.controller("smc-bl", dt=1e-3, K=0.01))
+    >>> float(loop.params["switching.K"][0]), "surface.lam" in loop.params
+    (0.01, True)
+    """
+    import numbers
+    import types
+
+    out = {}
+    for b in blocks:
+        k = getattr(b, "kernel", None)
+        if k is None:
+            continue
+        fixed = set(getattr(k, "unbatchable", ()))  # static / structural fields (dt, substeps, sizes): no gains
+        for f in k.field_names():
+            v = getattr(k, f, None)
+            if f in fixed or isinstance(v, (bool, np.bool_)) or v is None:
+                continue
+            if isinstance(v, numbers.Real):
+                pass
+            elif isinstance(v, np.ndarray) and v.dtype.kind in "fiu":
+                v = v.copy()
+                v.setflags(write=False)
+            else:
+                continue
+            out[f"{b.name}.{f}"] = v
+    return types.MappingProxyType(out)
 
 
 def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None):

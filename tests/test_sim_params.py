@@ -105,7 +105,9 @@ def test_results_plot_and_python_control_spellings(tmp_path):
     matplotlib.use("Agg")
     loop = loop_for()
     r = sc.simulate(loop, 0.02)
-    cplt = r.plot()  # loops have no inputs: outputs only
+    fig = r.plot()  # a loop: the tracking figure (issue 25)
+    assert len(fig.axes) >= 9
+    cplt = r.plot(kind="control")  # python-control's plot; loops have no inputs: outputs only
     assert len(cplt.lines) > 0
     x0 = sc.sim.initial_state(loop)
     x0[0] += 0.01

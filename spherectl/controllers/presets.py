@@ -22,6 +22,7 @@ supplies the torque the task needs without saturating.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import numbers
 import warnings
 
@@ -261,6 +262,47 @@ class Controller:
     @property
     def discontinuous(self):
         return any(getattr(getattr(b, "kernel", None), "discontinuous", False) for b in self.blocks)
+
+    @functools.cached_property
+    def system(self):
+        """The blocks as one ``control.InterconnectedSystem`` named like the controller.
+
+        Inputs: the signals no block of the controller drives (``qd``, ``qd_dot``, ``q``, ``qdot``, ...,
+        each feeding every block that reads it); outputs: every block output (``e``, ``S``, ``tau_eq``,
+        ``tau_sw``, ``tau_cmd``, ...), with their names. A :class:`Controller` hands python-control this
+        system for every attribute it does not have itself, so it goes straight into
+        ``control.interconnect([plant, reference, ctrl, actuator], ...)`` like any IO system.
+
+        Examples
+        --------
+        >>> import control, numpy as np, spherectl as sc
+        >>> ctrl = sc.controller("smc-bl", dt=1e-3)
+        >>> ctrl.input_labels[:3], ctrl.output_labels[-3:]
+        (['qd[0]', 'qd[1]', 'qd[2]'], ['tau_cmd[0]', 'tau_cmd[1]', 'tau_cmd[2]'])
+        >>> plant = sc.spherical_motor(dt=1e-3)
+        >>> ref = sc.references.circle(np.radians(20), 4.0, dt=1e-3)
+        >>> act = sc.controllers.torque_saturation(dt=1e-3)
+        >>> loop = control.interconnect([plant, ref, ctrl, act], inplist=[], outlist=["motor.q[0]"])
+        >>> loop.nstates == plant.nstates + ctrl.nstates
+        True
+        """
+        import control
+
+        blocks = list(self.blocks)
+        outs = [lab for b in blocks for lab in b.output_labels]
+        ins = list(dict.fromkeys(lab for b in blocks for lab in b.input_labels if lab not in outs))
+        return control.interconnect(blocks, inplist=ins, inputs=ins, outlist=outs, outputs=outs, name=self.name,
+                                    check_unused=False, dt=self.dt if self.dt else 0)
+
+    def __hash__(self):  # python-control keys its subsystems by object; equal controllers hash alike
+        return hash((self.name, self.blocks, self.dt))
+
+    def __getattr__(self, attr):
+        # python-control's IO-system interface (input_labels, _rhs, copy, ...) from self.system; never for
+        # dunders or the dataclass fields (pickling and copying look those up on half-built instances)
+        if attr.startswith("__") or attr in ("name", "blocks", "gains", "dt", "system"):
+            raise AttributeError(attr)
+        return getattr(self.system, attr)
 
     def _repr_html_(self):  # Jupyter: blocks and gains as tables (spherectl._repr)
         from .._repr import controller_html; return controller_html(self)  # noqa: E702

@@ -224,8 +224,14 @@ def check_start(fl, X0, what="x0", *, qdot_max=1e3, cos_margin=1e-2):
 class SimulationResult(control.TimeResponseData):
     """python-control's ``TimeResponseData`` with the run's status.
 
-    ``resp.plot()`` plots outputs (loops have no inputs; ``plot_inputs`` is
-    off unless the system has inputs).
+    ``resp.plot()`` draws the tracking figure of a loop with ``qd``, ``q``,
+    ``e`` and ``tau`` outputs (:func:`spherectl.plotting.plot_tracking`: desired
+    vs actual angle, error and torque per axis; a ``matplotlib`` Figure)
+    instead of python-control's one axis per output (36 stacked axes for a
+    preset loop). ``resp.plot(kind="control", ...)``, or any of
+    python-control's arguments (``outputs=``, ``plot_inputs=``, ``ax=``, ...),
+    gives python-control's own plot (a ``ControlPlot``); so does a response
+    without those signals.
 
     Attributes
     ----------
@@ -244,6 +250,33 @@ class SimulationResult(control.TimeResponseData):
         super().__init__(*args, **kw)
         self.status, self.reason, self.t_fail, self.block, self.signal = status, reason, t_fail, block, signal
         self.method = method
+
+    def plot(self, *args, kind="auto", title=None, **kwargs):
+        """The tracking figure (``kind="tracking"``; the default for loops) or python-control's plot.
+
+        Parameters
+        ----------
+        kind : {"auto", "tracking", "control"}
+            ``"auto"``: the tracking figure when the outputs hold ``qd``, ``q``, ``e``, ``tau`` and no
+            python-control argument is given, else python-control's :meth:`TimeResponseData.plot`.
+        title : str, optional
+            Figure title.
+        *args, **kwargs
+            python-control's plot arguments (``kind="control"``).
+        """
+        if kind not in ("auto", "tracking", "control"):
+            raise ValueError(f"kind must be 'auto', 'tracking' or 'control', got {kind!r}")
+        labels = set(self.output_labels or ())
+        tracking = all(f"{b}[0]" in labels for b in ("qd", "q", "e", "tau"))
+        if kind == "tracking" or (kind == "auto" and tracking and not args and not kwargs):
+            if not tracking:
+                raise ValueError("kind='tracking' needs the outputs qd, q, e and tau (a spherectl closed loop)")
+            from ..plotting import plot_tracking
+
+            return plot_tracking(self, title=title or self.title)
+        if title is not None:
+            kwargs["title"] = title
+        return super().plot(*args, **kwargs)
 
 
 def _response(loop, t, Y, X, U=None, **status):

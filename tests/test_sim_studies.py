@@ -104,3 +104,24 @@ def test_dask_equals_local(loop, mc_local):
         addr = cluster.scheduler_address
         t2 = monte_carlo(loop, T, 12, seed=5, chunk_size=5, scheduler=addr)
     assert t == mc_local and t2 == mc_local
+
+
+def test_progress_bar_counts_runs_not_chunks(loop, monkeypatch):
+    """5 runs in chunks of 2: the bar's total is 5 and it ends at 5 (3 chunks of 2, 2 and 1 runs)."""
+    from spherectl.sim import studies
+
+    seen = {}
+
+    class Bar:
+        def __init__(self, total):
+            seen["total"], seen["n"] = total, 0
+
+        def update(self, k):
+            seen["n"] += k
+
+        def close(self):
+            seen["closed"] = True
+
+    monkeypatch.setattr(studies, "_progress", lambda progress, total, desc: Bar(total) if progress else None)
+    run_study(loop, 0.02, n=5, chunk_size=2, progress=True)
+    assert seen == {"total": 5, "n": 5, "closed": True}

@@ -287,7 +287,9 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
     out_dir : str or path, optional
         Write each finished chunk there and skip chunks already written by a previous run.
     progress : bool or None
-        tqdm bar over chunks (None: only when stderr is a terminal).
+        tqdm bar counting finished runs (scenarios; advanced chunk by chunk, resumed chunks counted at once;
+        None: when stderr is a terminal or in Jupyter). It appears once the study has taken 2 s (tqdm's
+        ``delay``), so short studies print nothing.
     columns : dict, optional
         Extra scenario-description columns (default :func:`scenario_columns`).
     **batch_kw
@@ -326,16 +328,17 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
                 if why is not None:
                     warnings.warn(f"study chunk {paths[c]} is recomputed: {why}", StudyChunkWarning, stacklevel=2)
     todo = [c for c in range(len(chunks)) if results[c] is None]
-    bar = _progress(progress, len(chunks), "study")
+    runs = [b - a for a, b in bounds]
+    bar = _progress(progress, sum(runs), "study runs")  # counts runs (scenarios), not chunks
     if bar is not None:
-        bar.update(len(chunks) - len(todo))
+        bar.update(sum(runs[c] for c in range(len(chunks)) if c not in todo))
 
     def done(c, cols):
         results[c] = cols
         if paths[c] is not None:
             _save_chunk(paths[c], cols, chunks[c][2], loop_fp)
         if bar is not None:
-            bar.update(1)
+            bar.update(runs[c])
 
     own_client = None
     try:

@@ -1,0 +1,66 @@
+"""Where the C implementation of each compiled twin function lives (package data ``.c`` files).
+
+The algorithms with hand-written twins (plant RK4, exact Mamdani inference, adaptive FIS, noise and
+the other sources) have one C implementation each, written once beside their kernel. Each C function
+``sc_<name>`` takes the twin's arguments in the twin's order: ``t, x, u, y`` (or ``xn`` for updates),
+then one argument per :class:`~spherectl.sim.compiled.Param` (a scalar by value, an array as an
+``sc_arr``/``sc_buf`` view of its data and shape, see ``_prelude.h``).
+"""
+from __future__ import annotations
+
+import os
+import re
+
+_PKG = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+_DYN = "motor/_dynamics.c"
+_MAM = "fuzzy/_mamdani.c"
+_INTERIM = "codegen/_interim_laws.c"
+
+_T = "spherectl.sim.compiled.twins."
+#: twin function reference -> (C function, source files in dependency order)
+C_FUNCTIONS = {}
+
+
+def _add(module, files, *names):
+    for n in names:
+        C_FUNCTIONS[f"{_T}{module}:{n}"] = (f"sc_{n}", tuple(files))
+
+
+_add("plant", [_DYN], "motor_output", "motor_update", "motor_update_dist", "motor_check")
+_add("control", [_DYN, "controllers/_model_based.c"], "inverse_dynamics_output")
+_add("control", ["controllers/_adaptive.c"], "adaptive_output", "adaptive_update")
+_add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_mamdani_output")
+_add("fuzzy", ["controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")
+_add("adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
+_add("signals", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
+     "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
+_add("control", [_INTERIM], "error_output_measured", "error_output", "filter_output", "filter_update",
+     "surface_output", "switching_sign", "switching_sat", "switching_tanh", "pid_output", "pid_update",
+     "sum_output", "saturation_output", "zero_output")
+_add("super_twisting", [_INTERIM], "super_twisting_output", "super_twisting_update")
+
+_TEXT = {}
+
+
+def source_text(rel):
+    """Text of a package C source (``rel`` relative to the spherectl package)."""
+    if rel not in _TEXT:
+        with open(os.path.join(_PKG, rel), encoding="utf-8") as f:
+            _TEXT[rel] = f.read()
+    return _TEXT[rel]
+
+
+def c_function(ref):
+    """``(C name, files)`` of a twin function reference, or None when it has no C implementation."""
+    return C_FUNCTIONS.get(ref)
+
+
+def parameter_names(cname, files):
+    """Names of the C function's arguments after ``t, x, u, y`` (read from its definition)."""
+    for rel in files:
+        m = re.search(r"\b" + re.escape(cname) + r"\s*\(([^)]*)\)\s*\{", source_text(rel))
+        if m:
+            args = [a.strip() for a in m.group(1).replace("\n", " ").split(",")]
+            return [re.split(r"[\s*]+", a)[-1] for a in args[4:]]
+    raise LookupError(f"C function {cname} not found in {files}")

@@ -1,0 +1,303 @@
+"""C from a kernel's declared elementwise law (the law subset of the kernel declarations).
+
+A law is a static method written once, per axis ``i``: local assignments and one ``return`` of an
+expression or a tuple, with numbers, ``+ - * / **``, unary ``-``, comparisons as the first argument of
+``np.where``, and calls to ``np.sign, np.abs, np.sqrt, np.tanh, np.exp, np.log, np.sin, np.cos,
+np.minimum, np.maximum, np.where, np.clip``. :func:`law_c` translates its AST into one C expression
+per local and per returned value; NumPy's semantics are the reference (``np.sign(0) == 0``,
+``np.sign(nan)`` is NaN, ``np.minimum``/``np.maximum``/``np.clip`` propagate NaN, ``x ** 2`` is ``x * x``
+and ``x ** 0.5`` is ``sqrt(x)`` as NumPy's fast scalar powers).
+
+Examples
+--------
+>>> import numpy as np
+>>> def law(S, k1, Kv):
+...     a = np.sqrt(np.abs(S))
+...     return k1 * a * np.sign(S) + Kv * S
+>>> print("\\n".join(law_c(law, {"S": "S", "k1": "k1", "Kv": "Kv"})[0]))
+sc_real v_a = SC_SQRT(SC_FABS(S));
+>>> law_c(law, {"S": "S", "k1": "k1", "Kv": "Kv"})[1]
+['((k1 * v_a) * sc_sign(S)) + (Kv * S)']
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import re
+import textwrap
+
+import numpy as np
+
+__all__ = ["law_c", "LawError", "law_functions", "ALLOWED_CALLS"]
+
+
+class LawError(ValueError):
+    """A law body outside the allowed subset (the message names the construct and the law)."""
+
+
+_UNARY = {"sign": "sc_sign", "abs": "SC_FABS", "sqrt": "SC_SQRT", "tanh": "SC_TANH", "exp": "SC_EXP",
+          "log": "SC_LOG", "sin": "SC_SIN", "cos": "SC_COS"}
+_BINARY = {"minimum": "sc_npmin", "maximum": "sc_npmax"}
+#: ``np.<name>`` calls a law may make.
+ALLOWED_CALLS = tuple(_UNARY) + tuple(_BINARY) + ("where", "clip")
+_OPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
+_CMP = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "==", ast.NotEq: "!="}
+
+
+def _num(v):
+    v = float(v)
+    if not np.isfinite(v):
+        raise LawError(f"non-finite constant {v!r}")
+    return f"R({v!r})"
+
+
+class _Emit:
+    def __init__(self, fname, names):
+        self.fname, self.names = fname, dict(names)
+
+    def fail(self, node, what):
+        raise LawError(f"law {self.fname}: {what} (line {getattr(node, 'lineno', '?')}) is outside the law subset "
+                       "(local assignments, one return, numbers, + - * / **, unary -, np.where/np.clip/np.<fn> "
+                       f"calls with fn in {list(ALLOWED_CALLS)})")
+
+    def expr(self, n, cond_ok=False):
+        if isinstance(n, ast.Constant) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
+            return _num(n.value)
+        if isinstance(n, ast.Name):
+            if n.id not in self.names:
+                self.fail(n, f"unknown name {n.id!r}")
+            return self.names[n.id]
+        if isinstance(n, ast.UnaryOp) and isinstance(n.op, (ast.USub, ast.UAdd)):
+            return ("-" if isinstance(n.op, ast.USub) else "+") + "(" + self.expr(n.operand) + ")"
+        if isinstance(n, ast.BinOp):
+            if isinstance(n.op, ast.Pow):
+                return self.power(n)
+            op = _OPS.get(type(n.op))
+            if op is None:
+                self.fail(n, f"operator {type(n.op).__name__}")
+            return f"({self.expr(n.left)} {op} {self.expr(n.right)})"
+        if isinstance(n, ast.Compare):
+            if not cond_ok:
+                self.fail(n, "a comparison outside the first argument of np.where")
+            if len(n.ops) != 1 or type(n.ops[0]) not in _CMP:
+                self.fail(n, "a chained or unsupported comparison")
+            return f"({self.expr(n.left)} {_CMP[type(n.ops[0])]} {self.expr(n.comparators[0])})"
+        if isinstance(n, ast.Call):
+            return self.call(n)
+        self.fail(n, type(n).__name__)
+
+    def power(self, n):
+        b = self.expr(n.left)
+        e = n.right
+        neg = isinstance(e, ast.UnaryOp) and isinstance(e.op, ast.USub) and isinstance(e.operand, ast.Constant)
+        if isinstance(e, ast.Constant) or neg:
+            v = float(-e.operand.value if neg else e.value)
+            if v == 2.0:
+                return f"({b} * {b})"
+            if v == 1.0:
+                return f"(+{b})"
+            if v == 0.5:
+                return f"SC_SQRT({b})"
+            if v == -1.0:
+                return f"(R(1.0) / {b})"
+            if v == 0.0:
+                return "R(1.0)"
+            return f"SC_POW({b}, {_num(v)})"
+        return f"SC_POW({b}, {self.expr(e)})"
+
+    def call(self, n):
+        f = n.func
+        if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and f.value.id == "np"):
+            self.fail(n, "a call that is not np.<fn>")
+        if n.keywords:
+            self.fail(n, f"keyword arguments to np.{f.attr}")
+        a = n.args
+        if f.attr in _UNARY and len(a) == 1:
+            return f"{_UNARY[f.attr]}({self.expr(a[0])})"
+        if f.attr in _BINARY and len(a) == 2:
+            return f"{_BINARY[f.attr]}({self.expr(a[0])}, {self.expr(a[1])})"
+        if f.attr == "where" and len(a) == 3:
+            return f"({self.expr(a[0], cond_ok=True)} ? {self.expr(a[1])} : {self.expr(a[2])})"
+        if f.attr == "clip" and len(a) == 3:  # np.clip(a, lo, hi) = minimum(maximum(a, lo), hi)
+            return f"sc_npmin(sc_npmax({self.expr(a[0])}, {self.expr(a[1])}), {self.expr(a[2])})"
+        self.fail(n, f"np.{f.attr} with {len(a)} arguments")
+
+
+def _tree(fn):
+    fn = getattr(fn, "__func__", fn)
+    src = textwrap.dedent(inspect.getsource(fn))
+    mod = ast.parse(src)
+    d = mod.body[0]
+    if not isinstance(d, ast.FunctionDef):
+        raise LawError(f"{fn!r} is not a function definition")
+    return d
+
+
+def law_arguments(fn):
+    """Argument names of a law, in order."""
+    return [a.arg for a in _tree(fn).args.args]
+
+
+def law_c(fn, names):
+    """Translate the law ``fn`` into C.
+
+    Parameters
+    ----------
+    fn : function
+        The law (a function or staticmethod).
+    names : dict
+        ``{argument: C expression}`` for every argument of the law.
+
+    Returns
+    -------
+    (locals, values) : list of str, list of str
+        C declarations of the local variables (``sc_real v_<name> = ...;``, in order) and the C
+        expression of each returned value.
+
+    Raises
+    ------
+    LawError
+        A construct outside the law subset (named, with its line).
+    """
+    d = _tree(fn)
+    em = _Emit(d.name, names)
+    missing = [a.arg for a in d.args.args if a.arg not in names]
+    if missing:
+        raise LawError(f"law {d.name}: no binding for argument(s) {missing}")
+    body = [s for s in d.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant)
+                                      and isinstance(s.value.value, str))]  # docstring
+    if not body or not isinstance(body[-1], ast.Return) or body[-1].value is None:
+        raise LawError(f"law {d.name}: the body must end with one `return expr` or `return (e1, e2, ...)`")
+    decls = []
+    for s in body[:-1]:
+        if not (isinstance(s, ast.Assign) and len(s.targets) == 1 and isinstance(s.targets[0], ast.Name)):
+            em.fail(s, type(s).__name__ if not isinstance(s, ast.Assign) else "an assignment to several targets")
+        nm = s.targets[0].id
+        c = em.expr(s.value)
+        em.names[nm] = f"v_{nm}"
+        decls.append(f"sc_real v_{nm} = {c};")
+    r = body[-1].value
+    vals = [em.expr(e) for e in r.elts] if isinstance(r, ast.Tuple) else [em.expr(r)]
+    return decls, [_strip(v) for v in vals]
+
+
+def _strip(c):
+    """Drop one pair of outer parentheses (readability of the emitted C)."""
+    if c.startswith("(") and c.endswith(")"):
+        depth = 0
+        for k, ch in enumerate(c):
+            depth += ch == "("
+            depth -= ch == ")"
+            if depth == 0 and k < len(c) - 1:
+                return c
+        return c[1:-1]
+    return c
+
+
+# ---------------------------------------------------------------- kernels with declared laws
+
+def _ports(kernel, attr):
+    out, off = [], 0
+    for p in getattr(type(kernel), attr, ()) or ():
+        name = getattr(p, "name", None) or p[0]
+        size = int(getattr(p, "size", None) or p[1])
+        out.append((name, off, size))
+        off += size
+    return out
+
+
+def _field_meta(kernel, name):
+    for f in dataclasses.fields(kernel):
+        if f.name == name:
+            return f.metadata
+    return {}
+
+
+def _is_axis(kernel, name):
+    meta = _field_meta(kernel, name)
+    if "axis" in meta:
+        return bool(meta["axis"])
+    spec = meta.get("param") or meta.get("spherectl")
+    return bool(getattr(spec, "axis", False))
+
+
+def _cname(s):
+    return re.sub(r"\W", "_", s)
+
+
+def law_functions(kernel, blk=None):
+    """C functions generated from ``kernel``'s declared laws, or None when it declares none.
+
+    Returns ``(output_fn, update_fn or None, field_names, field_values, c_source)``: the C function
+    names (twin-like signatures ``(t, x, u, y, fields...)``), the fields they take, their values stacked
+    with their per-scenario shapes ``(value, tail)`` (``value`` of shape ``tail`` or stacked ``(N,) + tail``)
+    and the C text.
+    """
+    cls = type(kernel)
+    out_law = getattr(cls, "law_output", None)
+    if out_law is None or not getattr(cls, "outputs", None):
+        return None
+    upd_law = getattr(cls, "law_update", None)
+    nstates = sum(s for _, _, s in _ports(kernel, "states"))
+    if nstates and upd_law is None:
+        return None
+    ins, outs, sts = _ports(kernel, "inputs"), _ports(kernel, "outputs"), _ports(kernel, "states")
+    field_names = [f.name for f in dataclasses.fields(kernel)]
+    laws = [out_law] + ([upd_law] if nstates else [])
+    used = []
+    for law in laws:
+        for a in law_arguments(law):
+            if a in field_names and a not in used:
+                used.append(a)
+    used.sort(key=field_names.index)
+    values = []
+    for f in used:
+        v = np.asarray(getattr(kernel, f), float)
+        tail = (3,) if _is_axis(kernel, f) else ()
+        if v.shape != tail and not (v.ndim == len(tail) + 1 and v.shape[1:] == tail):
+            v = np.broadcast_to(v, tail)
+        values.append((v, tail))
+    tag = _cname(f"{cls.__module__}_{cls.__qualname__}")
+    args = "".join(f", sc_arr {f}" if _is_axis(kernel, f) else f", sc_real {f}" for f in used)
+
+    def bind(law):
+        names = {}
+        for a in law_arguments(law):
+            hit = [o for nm, o, s in ins if nm == a]
+            if hit:
+                names[a] = f"u[{hit[0]} + i]"
+                continue
+            hit = [o for nm, o, s in sts if nm == a]
+            if hit:
+                names[a] = f"x[{hit[0]} + i]"
+                continue
+            if a in used:
+                names[a] = f"{a}.d[i]" if _is_axis(kernel, a) else a
+                continue
+            raise LawError(f"law {law.__name__} of {cls.__name__}: argument {a!r} is neither a port nor a field")
+        return names
+
+    def body(law, target, ports):
+        decls, vals = law_c(law, bind(law))
+        if len(vals) != len(ports):
+            raise LawError(f"law {law.__name__} of {cls.__name__} returns {len(vals)} values for {len(ports)} ports")
+        L = [f"        {d}" for d in decls]
+        L += [f"        {target}[{o} + i] = {v};" for (_, o, _), v in zip(ports, vals)]
+        unused = [f for f in used if f not in law_arguments(law)]
+        return L, unused
+
+    src = [f"/* generated by spherectl.codegen.emit from the laws of {cls.__module__}.{cls.__qualname__} */"]
+    fo = f"sc_law_{tag}_output"
+    L, unused = body(out_law, "y", outs)
+    src += [f"SC_FN void {fo}(double t, const sc_real *x, const sc_real *u, sc_real *y{args})", "{", "    int i;",
+            "    (void)t; (void)x; (void)u;" + "".join(f" (void){f};" for f in unused),
+            "    for (i = 0; i < 3; i++) {"] + L + ["    }", "}", ""]
+    fu = None
+    if nstates:
+        fu = f"sc_law_{tag}_update"
+        L, unused = body(upd_law, "xn", sts)
+        src += [f"SC_FN int {fu}(double t, const sc_real *x, const sc_real *u, sc_real *xn{args})", "{",
+                "    int i;", "    (void)t; (void)x; (void)u;" + "".join(f" (void){f};" for f in unused),
+                "    for (i = 0; i < 3; i++) {"] + L + ["    }", "    return 0;", "}", ""]
+    return fo, fu, used, values, "\n".join(src)

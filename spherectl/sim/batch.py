@@ -161,7 +161,7 @@ _progress = progress_bar  # private alias kept for sim/studies.py (owned elsewhe
 
 
 def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_start=None, cutoff=DEFAULT_CHATTER_CUTOFF, hf=True,
-              qdot_max=1e3, cos_margin=1e-2, precompute=True, progress=None, compiled="auto"):
+              qdot_max=1e3, cos_margin=1e-2, precompute=True, progress=None, compiled="auto", method=None):
     """Simulate ``N`` scenarios of a sampled loop at once.
 
     Parameters
@@ -195,6 +195,10 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
         the default: when stderr is a terminal or in Jupyter; needs tqdm).
     compiled : "auto" or bool
         Use the compiled whole-loop step when it can run (``"auto"``), or never (False).
+    method : {None, "c"}
+        ``"c"``: run the ``N`` scenarios inside the loop's generated C step
+        (:func:`spherectl.codegen.c_loop`; needs a C compiler, refused with
+        :class:`~spherectl.codegen.CompilerNotFound` otherwise). None: as ``compiled`` says.
 
     Returns
     -------
@@ -220,6 +224,12 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     base = FusedLoop(loop, precompute=precompute)
     kernels = batched_kernels(base, scen, N)
     fl = FusedLoop(loop, kernels, precompute=precompute)
+    if method is not None:
+        if method != "c":
+            raise ValueError(f"method must be None or 'c', got {method!r}")
+        from ..codegen import c_loop
+
+        compiled = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
     x0 = _batch_initial_states(fl, scen, N, float(t[0]))
     nt = t.size
     out_cols = fl.output_cols

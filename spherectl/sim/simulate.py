@@ -24,7 +24,7 @@ from .scenarios import param_kernels
 __all__ = ["simulate", "initial_state", "initial_states", "time_grid", "SimulationResult",
            "METHODS", "ON_FAIL"]
 
-METHODS = ("auto", "python-control", "fused")
+METHODS = ("auto", "python-control", "fused", "c")
 ON_FAIL = ("raise", "return")
 
 
@@ -237,7 +237,7 @@ class SimulationResult(control.TimeResponseData):
     block, signal : str
         Block and state/signal at fault.
     method : str
-        ``"compiled"``, ``"fused"`` or ``"python-control"``: the engine that ran.
+        ``"compiled"``, ``"fused"``, ``"c"`` or ``"python-control"``: the engine that ran.
     """
 
     def __init__(self, *args, status="ok", reason="", t_fail=np.nan, block="", signal="", method="", **kw):
@@ -309,8 +309,10 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
         (``{"switching.K": 0.01}``, or loop-wide names such as ``{"lam": 30}``
         that set every holder; see :mod:`spherectl.sim.scenarios`); python-control's
         ``params`` argument means the same.
-    method : {"auto", "python-control", "fused"}
+    method : {"auto", "python-control", "fused", "c"}
         ``"python-control"``: ``control.input_output_response``.
+        ``"c"``: the whole sampled loop generated as C (:func:`spherectl.codegen.c_loop`), built with
+        the system C compiler (refused with :class:`~spherectl.codegen.CompilerNotFound` without one).
         ``"fused"``: spherectl's engine on the same block kernels (compiled
         whole-loop step when available, else NumPy), much faster.
         ``"auto"`` (default) is ``"fused"`` where possible; loops it cannot
@@ -376,6 +378,8 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
+    if method == "c":
+        return _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin)
     if method in ("auto", "fused") and U is None:
         try:
             base = FusedLoop(loop)
@@ -402,6 +406,31 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
         return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
                      signal=res.signal[0], method=how, exc=res.exception)
     return _response(loop, t, Y, X, method=how)
+
+
+def _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin):
+    """``method="c"``: the engine on the loop's generated C step (spherectl.codegen)."""
+    from ..codegen import c_loop
+
+    if U is not None:
+        raise ValueError("method='c' runs closed loops only (no external inputs U)")
+    base = FusedLoop(loop)
+    fl = FusedLoop(loop, param_kernels(base, params)) if params else base
+    if not fl.dt:
+        raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
+    cl = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
+    kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
+    X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
+    check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
+    check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
+    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
+                     compiled=cl)
+    Y = fl.outputs_from_columns(res.recorded[0])
+    X = res.states[0]
+    if res.code[0]:
+        return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
+                     signal=res.signal[0], method="c", exc=res.exception)
+    return _response(loop, t, Y, X, method="c")
 
 
 def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail):

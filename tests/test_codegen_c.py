@@ -115,3 +115,39 @@ def test_bad_arguments(tmp_path):
     with pytest.raises(ValueError, match="fis must be"):
         export_c(sc.controller("proposed", dt=DT), tmp_path, dt=DT, fis="table")
     assert issubclass(CodegenError, TypeError)
+
+
+@needs_cc
+@pytest.mark.parametrize("preset", ["proposed", "proposed-adaptive"])
+def test_float_precision_error_along_a_run(tmp_path, preset):
+    from spherectl.codegen import float_error
+
+    ctrl = sc.controller(preset, dt=DT)
+    Y, gen = python_run(ctrl, 1.0)
+    export_c(ctrl, tmp_path / "f", dt=DT, name="ctl", precision="float")
+    compile_check(str(tmp_path / "f" / "ctl.c"), include_dir=str(tmp_path / "f"))
+    assert "typedef float ctl_real;" in (tmp_path / "f" / "ctl.h").read_text()
+    rep = float_error(ctrl, Y[:, gen.in_cols], dt=DT, out_dir=str(tmp_path))
+    assert rep["abs"].shape == (Y.shape[0], 3)
+    # single precision: rounding shows (not bit-equal to double) but stays at float's relative accuracy
+    assert 0 < rep["max_rel"] < 1e-3
+    np.testing.assert_allclose(rep["u_double"][1:], Y[1:, gen.out_cols], rtol=0, atol=1e-12)  # double = Python
+
+
+@needs_cc
+def test_firmware_report(tmp_path):
+    from spherectl.codegen import firmware_report
+
+    export_c(sc.controller("proposed", dt=DT), tmp_path, dt=DT, name="ctl")
+    rep = firmware_report(tmp_path)
+    h = (tmp_path / "ctl.h").read_text()
+    # bytes: sizeof of the structs; the state holds 3 filter states + the Mamdani work buffers
+    assert rep["state_bytes"] >= 8 * 3 and rep["params_bytes"] >= 8 * (1 + 3 + 3)
+    assert "ctl_real edot_filter_tau_f;" in h
+    assert rep["ns_per_step"] > 0
+    assert set(rep["math_functions"]) <= {"sqrt", "sin", "cos", "sincos", "tanh", "exp", "log", "pow", "fabs"}
+    assert "params" in rep["text"] and rep["inputs"][0] == "reference.qd[0]"
+    export_c(sc.controller("smc-bl", dt=DT), tmp_path / "s", dt=DT, name="ctl")
+    rep2 = firmware_report(tmp_path / "s")
+    trig = set(rep2["math_functions"])                           # H(q) and N(q, qdot) of the model equivalent
+    assert {"sin", "cos"} <= trig or "sincos" in trig

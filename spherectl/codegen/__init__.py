@@ -581,7 +581,8 @@ def _math_calls(obj_path):
         return None
     r = subprocess.run([nm, "-u", obj_path], capture_output=True, text=True)
     libm = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log", "pow",
-            "sqrt", "floor", "ceil", "fabs", "fmod", "hypot", "exp2", "log2", "log10", "expm1", "log1p", "cbrt"}
+            "sqrt", "floor", "ceil", "fabs", "fmod", "hypot", "exp2", "log2", "log10", "expm1", "log1p", "cbrt",
+            "sincos"}  # gcc fuses sin(a), cos(a) of one angle into sincos
     libm |= {f + "f" for f in set(libm)}
     out = set()
     for line in r.stdout.split():
@@ -606,7 +607,8 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
     dict
         ``params_bytes``, ``state_bytes`` (``sizeof`` of the structs), ``ns_per_step`` (measured in C
         on this machine; a microcontroller is slower), ``math_functions`` (libm symbols the object
-        calls), ``precision``, ``text`` (a short printable report).
+        calls; ``sincos`` where the compiler fused ``sin`` and ``cos`` of one angle), ``precision``,
+        ``text`` (a short printable report).
     """
     out_dir = os.fspath(out_dir)
     name = name or _find_name(out_dir)

@@ -31,7 +31,7 @@ _add("plant", [_DYN], "motor_output", "motor_update", "motor_update_dist", "moto
 _add("control", [_DYN, "controllers/_model_based.c"], "inverse_dynamics_output")
 _add("control", ["controllers/_adaptive.c"], "adaptive_output", "adaptive_update")
 _add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_mamdani_output")
-_add("fuzzy", ["controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")
+_add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")  # one file holds both
 _add("adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
 _add("signals", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")

@@ -71,7 +71,16 @@ class Block:
         self.kernel = fused.kernels[b]
         self.extra_src = ""
         law = law_functions(self.kernel, blk)
-        if law is not None:  # generated from the declared law
+        if law is not None and law[3] is None:  # a declared kernel: C from its laws, the twin's parameters
+            self.out_fn, self.upd_fn, names, _, self.extra_src = law
+            self.files, self.check_fn = (), None
+            law = None
+            found = None
+        else:
+            names = None
+        if names is not None:
+            pass
+        elif law is not None:  # generated from the declared law
             self.out_fn, self.upd_fn, names, values, self.extra_src = law
             self.files = ()
             self.args = [Arg(nm, "batched", "f", tail, np.ascontiguousarray(np.broadcast_to(v, (spec.n,) + tail)))
@@ -83,11 +92,12 @@ class Block:
                 raise CodegenError(f"block {blk.name!r} ({blk.kernel.rsplit('.', 1)[-1]}): no C implementation of "
                                    f"its compiled step {blk.output}")
             self.out_fn, self.files = found
-            self.upd_fn = _sources.c_function(blk.update)[0] if blk.update else None
-            self.check_fn = _sources.c_function(blk.check)[0] if blk.check else None
             if blk.update and _sources.c_function(blk.update) is None:
                 raise CodegenError(f"block {blk.name!r}: no C implementation of {blk.update}")
+            self.upd_fn = _sources.c_function(blk.update)[0] if blk.update else None
+            self.check_fn = _sources.c_function(blk.check)[0] if blk.check else None
             names = _sources.parameter_names(self.out_fn, self.files)
+        if law is None:
             if len(names) != len(blk.params):
                 raise CodegenError(f"block {blk.name!r}: C function {self.out_fn} takes {len(names)} parameters, "
                                    f"the twin {len(blk.params)}")

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import hashlib
 import inspect
 import re
 import textwrap
@@ -161,7 +162,6 @@ def law_c(fn, names):
         A construct outside the law subset (named, with its line).
     """
     d = _tree(fn)
-    em = _Emit(d.name, names)
     missing = [a.arg for a in d.args.args if a.arg not in names]
     if missing:
         raise LawError(f"law {d.name}: no binding for argument(s) {missing}")
@@ -169,17 +169,26 @@ def law_c(fn, names):
                                       and isinstance(s.value.value, str))]  # docstring
     if not body or not isinstance(body[-1], ast.Return) or body[-1].value is None:
         raise LawError(f"law {d.name}: the body must end with one `return expr` or `return (e1, e2, ...)`")
-    decls = []
+    em = _Emit(d.name, names)
+    assigns = []
     for s in body[:-1]:
         if not (isinstance(s, ast.Assign) and len(s.targets) == 1 and isinstance(s.targets[0], ast.Name)):
             em.fail(s, type(s).__name__ if not isinstance(s, ast.Assign) else "an assignment to several targets")
-        nm = s.targets[0].id
-        c = em.expr(s.value)
+        assigns.append((s.targets[0].id, s.value))
+    r = body[-1].value
+    return law_parts_c(d.name, assigns, r.elts if isinstance(r, ast.Tuple) else [r], names)
+
+
+def law_parts_c(name, assigns, returns, names):
+    """:func:`law_c` on a parsed law: ``assigns`` ``[(local, ast.expr)]``, ``returns`` ``[ast.expr]``
+    (e.g. ``spherectl._law.parse_law(fn)``, helper calls inlined)."""
+    em = _Emit(name, names)
+    decls = []
+    for nm, node in assigns:
+        c = em.expr(node)
         em.names[nm] = f"v_{nm}"
         decls.append(f"sc_real v_{nm} = {c};")
-    r = body[-1].value
-    vals = [em.expr(e) for e in r.elts] if isinstance(r, ast.Tuple) else [em.expr(r)]
-    return decls, [_strip(v) for v in vals]
+    return decls, [_strip(em.expr(e)) for e in returns]
 
 
 def _strip(c):
@@ -235,6 +244,8 @@ def law_functions(kernel, blk=None):
     and the C text.
     """
     cls = type(kernel)
+    if callable(getattr(kernel, "is_law_kernel", None)):
+        return _declared_law_functions(kernel) if kernel.is_law_kernel() else None
     out_law = getattr(cls, "law_output", None)
     if out_law is None or not getattr(cls, "outputs", None):
         return None
@@ -301,3 +312,73 @@ def law_functions(kernel, blk=None):
                 "    int i;", "    (void)t; (void)x; (void)u;" + "".join(f" (void){f};" for f in unused),
                 "    for (i = 0; i < 3; i++) {"] + L + ["    }", "    return 0;", "}", ""]
     return fo, fu, used, values, "\n".join(src)
+
+
+def _declared_law_functions(kernel):
+    """C of a kernel declared with :func:`spherectl.blocks.param` / ``port`` and elementwise laws.
+
+    The C functions take the generated twin's parameters (``registry.law_source``: the non-structural
+    declared fields, then the derived values, those some law uses), so the loop passes them the
+    spec's values as for any twin. Returns ``(output_fn, update_fn, param_names, None, c_source)``.
+    """
+    from .._law import parse_law
+    from ..sim.compiled.registry import law_source
+
+    cls = type(kernel)
+    ins, sts, outs = kernel.ports()
+    out_law = parse_law(kernel.law_function("output"))
+    upd_law = parse_law(kernel.law_function("update")) if sts else None
+    _, params, axis = law_source(kernel)
+    structural = tuple(getattr(kernel, f) for f, sp in cls.declared.items() if sp.structural)
+    tag = _cname(f"{cls.__qualname__}_" + "_".join(str(v) for v in structural)
+                 + hashlib.sha1(repr((cls.__module__, structural)).encode()).hexdigest()[:6])
+    args = "".join(f", sc_arr {p}" if p in axis else f", sc_real {p}" for p in params)
+
+    def offsets(ports):
+        out, off = {}, 0
+        for p in ports:
+            out[p.name] = off
+            off += p.size
+        return out
+
+    oi, os_, oo = offsets(ins), offsets(sts), offsets(outs)
+
+    def bind(law):
+        names = {}
+        for a in law.args:
+            if a in oi:
+                names[a] = f"u[{oi[a]} + i]"
+            elif a in os_:
+                names[a] = f"x[{os_[a]} + i]"
+            elif a == "t":
+                names[a] = "(sc_real)t"
+            elif a in params:
+                names[a] = f"{a}.d[i]" if a in axis else a
+            else:
+                raise LawError(f"law {law.name} of {cls.__name__}: argument {a!r} is neither a port nor a parameter")
+        return names
+
+    def fn(law, kind, target, ports, offs):
+        decls, vals = law_parts_c(law.name, law.assigns, law.returns, bind(law))
+        if len(vals) != len(ports):
+            raise LawError(f"law {law.name} of {cls.__name__} returns {len(vals)} values for {len(ports)} ports")
+        widths = {p.size for p in ports} | {p.size for p in ins} | {p.size for p in sts}
+        if widths - {3}:
+            raise LawError(f"{cls.__name__}: ports of width {sorted(widths - {3})} (elementwise laws are per axis, width 3)")
+        unused = [p for p in params if p not in law.args]
+        ret = "int" if kind == "update" else "void"
+        L = [f"SC_FN {ret} sc_law_{tag}_{kind}(double t, const sc_real *x, const sc_real *u, sc_real *{target}{args})",
+             "{", "    int i;", "    (void)t; (void)x; (void)u;" + "".join(f" (void){p};" for p in unused),
+             "    for (i = 0; i < 3; i++) {"]
+        L += [f"        {d}" for d in decls]
+        L += [f"        {target}[{offs[p.name]} + i] = {v};" for p, v in zip(ports, vals)]
+        L += ["    }"] + (["    return 0;"] if kind == "update" else []) + ["}", ""]
+        return "\n".join(L)
+
+    src = f"/* generated by spherectl.codegen.emit from the laws of {cls.__module__}.{cls.__qualname__} */\n"
+    src += fn(out_law, "output", "y", outs, oo)
+    fu = None
+    if upd_law is not None:
+        src += fn(upd_law, "update", "xn", sts, os_)
+        fu = f"sc_law_{tag}_update"
+    return f"sc_law_{tag}_output", fu, list(params), None, src

@@ -174,7 +174,7 @@ def sources(blocks):
             if rel not in seen:
                 seen.append(rel)
                 out.append(f"/* ---- spherectl/{rel} */\n" + _sources.source_text(rel))
-        if bl.extra_src:
+        if bl.extra_src and bl.extra_src not in out:
             out.append(bl.extra_src)
     return (_sources.source_text("codegen/_prelude.h") + "\n" + "\n".join(constants()) + "\n\n"
             + "\n".join(out))

@@ -15,7 +15,7 @@ Examples
 ...     a = np.sqrt(np.abs(S))
 ...     return k1 * a * np.sign(S) + Kv * S
 >>> print("\\n".join(law_c(law, {"S": "S", "k1": "k1", "Kv": "Kv"})[0]))
-sc_real v_a = SC_SQRT(SC_FABS(S));
+sc_real v_a = SC_SQRT(SC_FABS(S)); (void)v_a;
 >>> law_c(law, {"S": "S", "k1": "k1", "Kv": "Kv"})[1]
 ['((k1 * v_a) * sc_sign(S)) + (Kv * S)']
 """
@@ -187,7 +187,7 @@ def law_parts_c(name, assigns, returns, names):
     for nm, node in assigns:
         c = em.expr(node)
         em.names[nm] = f"v_{nm}"
-        decls.append(f"sc_real v_{nm} = {c};")
+        decls.append(f"sc_real v_{nm} = {c}; (void)v_{nm};")  # (void): inlined helper arguments may go unused
     return decls, [_strip(em.expr(e)) for e in returns]
 
 
@@ -329,9 +329,7 @@ def _declared_law_functions(kernel):
     out_law = parse_law(kernel.law_function("output"))
     upd_law = parse_law(kernel.law_function("update")) if sts else None
     _, params, axis = law_source(kernel)
-    structural = tuple(getattr(kernel, f) for f, sp in cls.declared.items() if sp.structural)
-    tag = _cname(f"{cls.__qualname__}_" + "_".join(str(v) for v in structural)
-                 + hashlib.sha1(repr((cls.__module__, structural)).encode()).hexdigest()[:6])
+    tag = "@TAG@"  # replaced by a hash of the text: identical laws share one C function
     args = "".join(f", sc_arr {p}" if p in axis else f", sc_real {p}" for p in params)
 
     def offsets(ports):
@@ -381,4 +379,6 @@ def _declared_law_functions(kernel):
     if upd_law is not None:
         src += fn(upd_law, "update", "xn", sts, os_)
         fu = f"sc_law_{tag}_update"
-    return f"sc_law_{tag}_output", fu, list(params), None, src
+    tag = _cname(cls.__qualname__) + "_" + hashlib.sha1(src.encode()).hexdigest()[:8]
+    src = src.replace("@TAG@", tag)
+    return f"sc_law_{tag}_output", fu and fu.replace("@TAG@", tag), list(params), None, src

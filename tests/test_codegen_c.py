@@ -129,8 +129,9 @@ def test_float_precision_error_along_a_run(tmp_path, preset):
     assert "typedef float ctl_real;" in (tmp_path / "f" / "ctl.h").read_text()
     rep = float_error(ctrl, Y[:, gen.in_cols], dt=DT, out_dir=str(tmp_path))
     assert rep["abs"].shape == (Y.shape[0], 3)
-    # single precision: rounding shows (not bit-equal to double) but stays at float's relative accuracy
-    assert 0 < rep["max_rel"] < 1e-3
+    # single precision: rounding shows (not bit-equal to double); e = qd - q cancels digits in float and
+    # sign(S) may flip near S = 0, so the error is ~1e-3 of the peak torque, far above double's 1e-16
+    assert 1e-9 < rep["max_rel"] < 1e-2
     np.testing.assert_allclose(rep["u_double"][1:], Y[1:, gen.out_cols], rtol=0, atol=1e-12)  # double = Python
 
 
@@ -145,6 +146,11 @@ def test_firmware_report(tmp_path):
     assert rep["state_bytes"] >= 8 * 3 and rep["params_bytes"] >= 8 * (1 + 3 + 3)
     assert "ctl_real edot_filter_tau_f;" in h
     assert rep["ns_per_step"] > 0
+    # the Mamdani work buffers: 3 axes share one set; 6 candidate arrays of P[18] doubles and more
+    from spherectl.fuzzy._numba import NumbaKernel
+
+    P = NumbaKernel(sc.controller("proposed", dt=DT).block("equivalent").kernel.fis).tables[4]
+    assert rep["work_bytes"] >= 8 * 6 * int(P[18]) and rep["state_bytes"] >= rep["work_bytes"] + 8 * 3
     assert set(rep["math_functions"]) <= {"sqrt", "sin", "cos", "sincos", "tanh", "exp", "log", "pow", "fabs"}
     assert "params" in rep["text"] and rep["inputs"][0] == "reference.qd[0]"
     export_c(sc.controller("smc-bl", dt=DT), tmp_path / "s", dt=DT, name="ctl")

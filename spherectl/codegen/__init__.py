@@ -21,7 +21,7 @@ Examples
 >>> files = export_c(sc.controller("smc-bl", dt=1e-3), d, dt=1e-3, name="smcbl")
 >>> sorted(p.rsplit("/", 1)[-1] for p in files)
 ['BUILD.txt', 'main.c', 'smcbl.c', 'smcbl.h']
->>> "void smcbl_step(const smcbl_params *p, smcbl_state *s, const double y[], double u[]);" in open(files[1]).read()
+>>> "void smcbl_step(const smcbl_params *p, smcbl_state *s, const double y[], double u[]);" in open(d + "/smcbl.h").read()
 True
 """
 from __future__ import annotations
@@ -332,9 +332,11 @@ def _header_info(out_dir, name):
     P = name.upper()
     get = lambda k: int(re.search(rf"#define {P}_{k} (\d+)", text).group(1))  # noqa: E731
     real = re.search(rf"typedef (double|float) {name}_real;", text).group(1)
+    m = re.search(rf"#define {P}_WORK_BYTES (\d+)", text)
+    work = int(m.group(1)) if m else 0
     ins = re.findall(r"\*   y\[\d+\] = (\S+)", text)
     outs = re.findall(r"\*   u\[\d+\] = (\S+)", text)
-    return get("NY"), get("NU"), get("NX"), real, ins, outs
+    return get("NY"), get("NU"), get("NX"), real, ins, outs, work
 
 
 def _find_name(out_dir):
@@ -356,11 +358,13 @@ class CController:
     precision : {"double", "float"}
     params_bytes, state_bytes : int
         ``sizeof`` of the parameter and state structs.
+    work_bytes : int
+        Bytes of the state struct that are per-step work buffers (e.g. the Mamdani candidates).
     """
 
     def __init__(self, lib, name, info, lib_path):
         self._lib, self.name, self.path = lib, name, lib_path
-        self.ny, self.nu, self.nx, self.precision, self.input_labels, self.output_labels = info
+        self.ny, self.nu, self.nx, self.precision, self.input_labels, self.output_labels, self.work_bytes = info
         lib.sc_glue_params_size.restype = ctypes.c_size_t
         lib.sc_glue_state_size.restype = ctypes.c_size_t
         self.params_bytes = int(lib.sc_glue_params_size())
@@ -605,7 +609,8 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
     Returns
     -------
     dict
-        ``params_bytes``, ``state_bytes`` (``sizeof`` of the structs), ``ns_per_step`` (measured in C
+        ``params_bytes``, ``state_bytes`` (``sizeof`` of the structs), ``work_bytes`` (the part of the
+        state that is per-step work buffers), ``ns_per_step`` (measured in C
         on this machine; a microcontroller is slower), ``math_functions`` (libm symbols the object
         calls; ``sincos`` where the compiler fused ``sin`` and ``cos`` of one angle), ``precision``,
         ``text`` (a short printable report).
@@ -620,8 +625,10 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
     t = h.time_per_step(Y, reps=reps)
     h.reset()
     rep = {"name": name, "precision": h.precision, "params_bytes": h.params_bytes, "state_bytes": h.state_bytes,
+           "work_bytes": h.work_bytes,
            "ns_per_step": t * 1e9, "math_functions": calls, "inputs": h.input_labels, "outputs": h.output_labels}
-    rep["text"] = (f"{name} ({h.precision}): params {h.params_bytes} B, state {h.state_bytes} B, "
+    rep["text"] = (f"{name} ({h.precision}): params {h.params_bytes} B, state {h.state_bytes} B "
+                   f"(of which work buffers {h.work_bytes} B), "
                    f"{t * 1e9:.0f} ns/step measured here, libm: {', '.join(calls or []) or 'none'}")
     return rep
 

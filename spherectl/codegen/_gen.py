@@ -274,6 +274,11 @@ class ControllerC:
     def scratch_members(self):
         return [(_member(bl, a), a) for bl in self.blocks for a in bl.args if a.kind == "scratch"]
 
+    def work_bytes(self):
+        """Bytes of the state struct's work buffers (the blocks' scratch arrays)."""
+        rs = 4 if self.precision == "float" else 8
+        return sum((rs if a.letter == "f" else 8) * max(a.size, 1) for _, a in self.scratch_members())
+
     def params_bytes(self, real_size):
         size = real_size
         for nm, a, shape, v, doc in self.params_members()[1:]:
@@ -298,7 +303,9 @@ class ControllerC:
             L += [f" *   x[{i}] = {lab}" for i, lab in enumerate(self.state_labels)]
         L += [" */", f"#ifndef {P}_H", f"#define {P}_H", "", "#include <stdint.h>", "",
               f"typedef {real} {N}_real;", f"#define {P}_NY {len(self.in_cols)}", f"#define {P}_NU {len(self.out_cols)}",
-              f"#define {P}_NX {self.nx}", "", "typedef struct {"]
+              f"#define {P}_NX {self.nx}",
+              f"/* bytes of {N}_state that are per-step work buffers (no value carried between steps) */",
+              f"#define {P}_WORK_BYTES {self.work_bytes()}", "", "typedef struct {"]
         for nm, a, shape, v, doc in self.params_members():
             if isinstance(a, str):
                 L.append(f"    {N}_real {nm};  /* {doc} */")

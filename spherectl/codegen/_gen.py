@@ -71,21 +71,9 @@ class Block:
         self.kernel = fused.kernels[b]
         self.extra_src = ""
         law = law_functions(self.kernel, blk)
-        if law is not None and law[3] is None:  # a declared kernel: C from its laws, the twin's parameters
+        if law is not None:  # a declared kernel: C from its laws, called with the twin's parameters
             self.out_fn, self.upd_fn, names, _, self.extra_src = law
             self.files, self.check_fn = (), None
-            law = None
-            found = None
-        else:
-            names = None
-        if names is not None:
-            pass
-        elif law is not None:  # generated from the declared law
-            self.out_fn, self.upd_fn, names, values, self.extra_src = law
-            self.files = ()
-            self.args = [Arg(nm, "batched", "f", tail, np.ascontiguousarray(np.broadcast_to(v, (spec.n,) + tail)))
-                         for nm, (v, tail) in zip(names, values)]
-            self.check_fn = None
         else:
             found = _sources.c_function(blk.output)
             if found is None:
@@ -97,20 +85,19 @@ class Block:
             self.upd_fn = _sources.c_function(blk.update)[0] if blk.update else None
             self.check_fn = _sources.c_function(blk.check)[0] if blk.check else None
             names = _sources.parameter_names(self.out_fn, self.files)
-        if law is None:
-            if len(names) != len(blk.params):
-                raise CodegenError(f"block {blk.name!r}: C function {self.out_fn} takes {len(names)} parameters, "
-                                   f"the twin {len(blk.params)}")
-            self.args = []
-            for nm, (kind, dts, nd, row), v in zip(names, blk.params, spec.values[b]):
-                if row != "item":
-                    raise CodegenError(f"block {blk.name!r}: row-slice parameters are not supported")
-                if kind == "scratch":
-                    shape, dtype = v
-                    self.args.append(Arg(nm, kind, _letter(np.dtype(dtype).str), shape, None))
-                else:
-                    a = np.asarray(v)
-                    self.args.append(Arg(nm, kind, _letter(dts), a.shape if kind == "static" else a.shape[1:], a))
+        if len(names) != len(blk.params):
+            raise CodegenError(f"block {blk.name!r}: C function {self.out_fn} takes {len(names)} parameters, "
+                               f"the twin {len(blk.params)}")
+        self.args = []
+        for nm, (kind, dts, nd, row), v in zip(names, blk.params, spec.values[b]):
+            if row != "item":
+                raise CodegenError(f"block {blk.name!r}: row-slice parameters are not supported")
+            if kind == "scratch":
+                shape, dtype = v
+                self.args.append(Arg(nm, kind, _letter(np.dtype(dtype).str), shape, None))
+            else:
+                a = np.asarray(v)
+                self.args.append(Arg(nm, kind, _letter(dts), a.shape if kind == "static" else a.shape[1:], a))
         self.matrix = spec.values[b][-1] if blk.gather[0] == "matrix" else None
 
     def row_value(self, arg, r):

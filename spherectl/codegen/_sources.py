@@ -1,7 +1,8 @@
 """Where the C implementation of each compiled twin function lives (package data ``.c`` files).
 
 The algorithms with hand-written twins (plant RK4, exact Mamdani inference, adaptive FIS, noise and
-the other sources) have one C implementation each, written once beside their kernel. Each C function
+the other sources) have one C implementation each, written once beside their kernel. Kernels declared
+with elementwise laws have none here: their C is generated from the law (:mod:`.emit`). Each C function
 ``sc_<name>`` takes the twin's arguments in the twin's order: ``t, x, u, y`` (or ``xn`` for updates),
 then one argument per :class:`~spherectl.sim.compiled.Param` (a scalar by value, an array as an
 ``sc_arr``/``sc_buf`` view of its data and shape, see ``_prelude.h``).
@@ -15,7 +16,6 @@ _PKG = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 _DYN = "motor/_dynamics.c"
 _MAM = "fuzzy/_mamdani.c"
-_INTERIM = "codegen/_interim_laws.c"
 
 _T = "spherectl.sim.compiled.twins."
 #: twin function reference -> (C function, source files in dependency order)
@@ -35,10 +35,6 @@ _add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output") 
 _add("adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
 _add("signals", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
-_add("control", [_INTERIM], "error_output_measured", "error_output", "filter_output", "filter_update",
-     "surface_output", "switching_sign", "switching_sat", "switching_tanh", "pid_output", "pid_update",
-     "sum_output", "saturation_output", "zero_output")
-_add("super_twisting", [_INTERIM], "super_twisting_output", "super_twisting_update")
 
 _TEXT = {}
 

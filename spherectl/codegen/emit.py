@@ -22,7 +22,6 @@ sc_real v_a = SC_SQRT(SC_FABS(S)); (void)v_a;
 from __future__ import annotations
 
 import ast
-import dataclasses
 import hashlib
 import inspect
 import re
@@ -125,28 +124,14 @@ class _Emit:
         self.fail(n, f"np.{f.attr} with {len(a)} arguments")
 
 
-def _tree(fn):
-    fn = getattr(fn, "__func__", fn)
-    src = textwrap.dedent(inspect.getsource(fn))
-    mod = ast.parse(src)
-    d = mod.body[0]
-    if not isinstance(d, ast.FunctionDef):
-        raise LawError(f"{fn!r} is not a function definition")
-    return d
-
-
-def law_arguments(fn):
-    """Argument names of a law, in order."""
-    return [a.arg for a in _tree(fn).args.args]
-
-
 def law_c(fn, names):
     """Translate the law ``fn`` into C.
 
     Parameters
     ----------
     fn : function
-        The law (a function or staticmethod).
+        The law (a function or staticmethod), parsed by :func:`spherectl._law.parse_law` (the one
+        parser of the law subset; helper-law calls inlined).
     names : dict
         ``{argument: C expression}`` for every argument of the law.
 
@@ -158,25 +143,16 @@ def law_c(fn, names):
 
     Raises
     ------
-    LawError
-        A construct outside the law subset (named, with its line).
+    spherectl._law.LawError, LawError
+        A construct outside the law subset (named, with its line), an unbound argument.
     """
-    d = _tree(fn)
-    missing = [a.arg for a in d.args.args if a.arg not in names]
+    from .._law import parse_law
+
+    law = parse_law(getattr(fn, "__func__", fn))
+    missing = [a for a in law.args if a not in names]
     if missing:
-        raise LawError(f"law {d.name}: no binding for argument(s) {missing}")
-    body = [s for s in d.body if not (isinstance(s, ast.Expr) and isinstance(s.value, ast.Constant)
-                                      and isinstance(s.value.value, str))]  # docstring
-    if not body or not isinstance(body[-1], ast.Return) or body[-1].value is None:
-        raise LawError(f"law {d.name}: the body must end with one `return expr` or `return (e1, e2, ...)`")
-    em = _Emit(d.name, names)
-    assigns = []
-    for s in body[:-1]:
-        if not (isinstance(s, ast.Assign) and len(s.targets) == 1 and isinstance(s.targets[0], ast.Name)):
-            em.fail(s, type(s).__name__ if not isinstance(s, ast.Assign) else "an assignment to several targets")
-        assigns.append((s.targets[0].id, s.value))
-    r = body[-1].value
-    return law_parts_c(d.name, assigns, r.elts if isinstance(r, ast.Tuple) else [r], names)
+        raise LawError(f"law {law.name}: no binding for argument(s) {missing}")
+    return law_parts_c(law.name, law.assigns, law.returns, names)
 
 
 def law_parts_c(name, assigns, returns, names):
@@ -206,112 +182,20 @@ def _strip(c):
 
 # ---------------------------------------------------------------- kernels with declared laws
 
-def _ports(kernel, attr):
-    out, off = [], 0
-    for p in getattr(type(kernel), attr, ()) or ():
-        name = getattr(p, "name", None) or p[0]
-        size = int(getattr(p, "size", None) or p[1])
-        out.append((name, off, size))
-        off += size
-    return out
-
-
-def _field_meta(kernel, name):
-    for f in dataclasses.fields(kernel):
-        if f.name == name:
-            return f.metadata
-    return {}
-
-
-def _is_axis(kernel, name):
-    meta = _field_meta(kernel, name)
-    if "axis" in meta:
-        return bool(meta["axis"])
-    spec = meta.get("param") or meta.get("spherectl")
-    return bool(getattr(spec, "axis", False))
-
-
 def _cname(s):
     return re.sub(r"\W", "_", s)
 
 
 def law_functions(kernel, blk=None):
-    """C functions generated from ``kernel``'s declared laws, or None when it declares none.
+    """C of ``kernel``'s declared laws, or None when its output/update are not laws.
 
-    Returns ``(output_fn, update_fn or None, field_names, field_values, c_source)``: the C function
-    names (twin-like signatures ``(t, x, u, y, fields...)``), the fields they take, their values stacked
-    with their per-scenario shapes ``(value, tail)`` (``value`` of shape ``tail`` or stacked ``(N,) + tail``)
-    and the C text.
+    Returns ``(output_fn, update_fn or None, param_names, None, c_source)``: the C function names
+    (twin signatures ``(t, x, u, y, params...)``), the generated twin's parameters (the loop passes
+    the spec's values) and the C text. See :func:`_declared_law_functions`.
     """
-    cls = type(kernel)
-    if callable(getattr(kernel, "is_law_kernel", None)):
-        return _declared_law_functions(kernel) if kernel.is_law_kernel() else None
-    out_law = getattr(cls, "law_output", None)
-    if out_law is None or not getattr(cls, "outputs", None):
-        return None
-    upd_law = getattr(cls, "law_update", None)
-    nstates = sum(s for _, _, s in _ports(kernel, "states"))
-    if nstates and upd_law is None:
-        return None
-    ins, outs, sts = _ports(kernel, "inputs"), _ports(kernel, "outputs"), _ports(kernel, "states")
-    field_names = [f.name for f in dataclasses.fields(kernel)]
-    laws = [out_law] + ([upd_law] if nstates else [])
-    used = []
-    for law in laws:
-        for a in law_arguments(law):
-            if a in field_names and a not in used:
-                used.append(a)
-    used.sort(key=field_names.index)
-    values = []
-    for f in used:
-        v = np.asarray(getattr(kernel, f), float)
-        tail = (3,) if _is_axis(kernel, f) else ()
-        if v.shape != tail and not (v.ndim == len(tail) + 1 and v.shape[1:] == tail):
-            v = np.broadcast_to(v, tail)
-        values.append((v, tail))
-    tag = _cname(f"{cls.__module__}_{cls.__qualname__}")
-    args = "".join(f", sc_arr {f}" if _is_axis(kernel, f) else f", sc_real {f}" for f in used)
-
-    def bind(law):
-        names = {}
-        for a in law_arguments(law):
-            hit = [o for nm, o, s in ins if nm == a]
-            if hit:
-                names[a] = f"u[{hit[0]} + i]"
-                continue
-            hit = [o for nm, o, s in sts if nm == a]
-            if hit:
-                names[a] = f"x[{hit[0]} + i]"
-                continue
-            if a in used:
-                names[a] = f"{a}.d[i]" if _is_axis(kernel, a) else a
-                continue
-            raise LawError(f"law {law.__name__} of {cls.__name__}: argument {a!r} is neither a port nor a field")
-        return names
-
-    def body(law, target, ports):
-        decls, vals = law_c(law, bind(law))
-        if len(vals) != len(ports):
-            raise LawError(f"law {law.__name__} of {cls.__name__} returns {len(vals)} values for {len(ports)} ports")
-        L = [f"        {d}" for d in decls]
-        L += [f"        {target}[{o} + i] = {v};" for (_, o, _), v in zip(ports, vals)]
-        unused = [f for f in used if f not in law_arguments(law)]
-        return L, unused
-
-    src = [f"/* generated by spherectl.codegen.emit from the laws of {cls.__module__}.{cls.__qualname__} */"]
-    fo = f"sc_law_{tag}_output"
-    L, unused = body(out_law, "y", outs)
-    src += [f"SC_FN void {fo}(double t, const sc_real *x, const sc_real *u, sc_real *y{args})", "{", "    int i;",
-            "    (void)t; (void)x; (void)u;" + "".join(f" (void){f};" for f in unused),
-            "    for (i = 0; i < 3; i++) {"] + L + ["    }", "}", ""]
-    fu = None
-    if nstates:
-        fu = f"sc_law_{tag}_update"
-        L, unused = body(upd_law, "xn", sts)
-        src += [f"SC_FN int {fu}(double t, const sc_real *x, const sc_real *u, sc_real *xn{args})", "{",
-                "    int i;", "    (void)t; (void)x; (void)u;" + "".join(f" (void){f};" for f in unused),
-                "    for (i = 0; i < 3; i++) {"] + L + ["    }", "    return 0;", "}", ""]
-    return fo, fu, used, values, "\n".join(src)
+    if callable(getattr(kernel, "is_law_kernel", None)) and kernel.is_law_kernel():
+        return _declared_law_functions(kernel)
+    return None
 
 
 def _declared_law_functions(kernel):

@@ -146,6 +146,8 @@ def test_firmware_report(tmp_path):
     assert rep["state_bytes"] >= 8 * 3 and rep["params_bytes"] >= 8 * (1 + 3 + 3)
     assert "ctl_real edot_filter_tau_f;" in h
     assert rep["ns_per_step"] > 0
+    if rep["instructions_per_step"] is not None:  # valgrind present: three Mamdani points cost thousands
+        assert 1e3 < rep["instructions_per_step"] < 1e6
     # the Mamdani work buffers: 3 axes share one set; 6 candidate arrays of P[18] doubles and more
     from spherectl.fuzzy._numba import NumbaKernel
 

@@ -596,7 +596,62 @@ def _math_calls(obj_path):
     return sorted(out)
 
 
-def firmware_report(out_dir, name=None, *, Y=None, reps=20):
+_DRIVER = """/* spherectl: step the export through inputs read from a file (instruction counting; not part of the export) */
+#include <stdio.h>
+#include "{name}.h"
+int main(int argc, char **argv)
+{{
+    static {name}_params p;
+    static {name}_state s;
+    double y[{NP}_NY], u[{NP}_NU];
+    long n = 0, k;
+    FILE *f = fopen(argv[1], "rb");
+    (void)argc;
+    {name}_init(&p, &s);
+    if (!f) return 2;
+    if (fread(&n, sizeof n, 1, f) != 1) return 3;
+    for (k = 0; k < n; k++) {{
+        if (fread(y, sizeof(double), {NP}_NY, f) != {NP}_NY) return 4;
+        if (argc < 3) {name}_step(&p, &s, y, u);
+    }}
+    fclose(f);
+    return 0;
+}}
+"""
+
+
+def _instructions(out_dir, name, Y):
+    """Mean instructions per step (callgrind) over the inputs ``Y``, or None without valgrind."""
+    vg = shutil.which("valgrind")
+    if vg is None:
+        return None
+    cc = _compiler()
+    d = tempfile.mkdtemp(prefix="spherectl-ir-")
+    drv = os.path.join(d, "driver.c")
+    with open(drv, "w") as f:
+        f.write(_DRIVER.format(name=name, NP=name.upper()))
+    exe = os.path.join(d, "driver")
+    r = subprocess.run([cc, *CFLAGS, f"-I{out_dir}", drv, os.path.join(out_dir, f"{name}.c"), "-o", exe, "-lm"],
+                       capture_output=True, text=True)
+    if r.returncode:
+        raise CodegenError(f"driver build failed:\n{r.stderr[-2000:]}")
+    data = os.path.join(d, "y.bin")
+    with open(data, "wb") as f:
+        f.write(np.int64(Y.shape[0]).tobytes() + np.ascontiguousarray(Y, float).tobytes())
+
+    def count(*extra):
+        out = os.path.join(d, "cg.out")
+        r = subprocess.run([vg, "--tool=callgrind", f"--callgrind-out-file={out}", exe, data, *extra],
+                           capture_output=True, text=True)
+        m = re.search(r"refs:\s+([\d,]+)", r.stderr)
+        return int(m.group(1).replace(",", "")) if m and r.returncode == 0 else None
+
+    full, base = count(), count("nostep")  # the difference: the steps alone
+    shutil.rmtree(d, ignore_errors=True)
+    return None if full is None or base is None else (full - base) / Y.shape[0]
+
+
+def firmware_report(out_dir, name=None, *, Y=None, reps=20, count_instructions=True):
     """What a firmware engineer asks first about an export: memory, time per step, maths calls.
 
     Parameters
@@ -604,7 +659,10 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
     out_dir : str
         Directory of an :func:`export_c` controller.
     Y : ndarray (n, ny), optional
-        Inputs to time the step on (default: 1000 steps of zeros).
+        Inputs to time the step on (default: 1000 steps of zeros); e.g. recorded from a Python run.
+    count_instructions : bool
+        Also count the instructions per step with valgrind's callgrind (repeatable under load;
+        ``None`` in the report without valgrind).
 
     Returns
     -------
@@ -613,7 +671,7 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
         state that is per-step work buffers), ``ns_per_step`` (measured in C
         on this machine; a microcontroller is slower), ``math_functions`` (libm symbols the object
         calls; ``sincos`` where the compiler fused ``sin`` and ``cos`` of one angle), ``precision``,
-        ``text`` (a short printable report).
+        ``instructions_per_step`` (callgrind, mean over ``Y``), ``text`` (a short printable report).
     """
     out_dir = os.fspath(out_dir)
     name = name or _find_name(out_dir)
@@ -624,12 +682,15 @@ def firmware_report(out_dir, name=None, *, Y=None, reps=20):
     h.reset()
     t = h.time_per_step(Y, reps=reps)
     h.reset()
+    ir = _instructions(out_dir, name, Y) if count_instructions else None
     rep = {"name": name, "precision": h.precision, "params_bytes": h.params_bytes, "state_bytes": h.state_bytes,
-           "work_bytes": h.work_bytes,
+           "work_bytes": h.work_bytes, "instructions_per_step": ir,
            "ns_per_step": t * 1e9, "math_functions": calls, "inputs": h.input_labels, "outputs": h.output_labels}
     rep["text"] = (f"{name} ({h.precision}): params {h.params_bytes} B, state {h.state_bytes} B "
                    f"(of which work buffers {h.work_bytes} B), "
-                   f"{t * 1e9:.0f} ns/step measured here, libm: {', '.join(calls or []) or 'none'}")
+                   f"{t * 1e9:.0f} ns/step measured here"
+                   + (f", {ir:.0f} instructions/step (callgrind)" if ir is not None else "")
+                   + f", libm: {', '.join(calls or []) or 'none'}")
     return rep
 
 

@@ -47,9 +47,15 @@ def source_text(rel):
     return _TEXT[rel]
 
 
+_BY_NAME = {ref.split(":")[1]: v for ref, v in C_FUNCTIONS.items()}
+
+
 def c_function(ref):
-    """``(C name, files)`` of a twin function reference, or None when it has no C implementation."""
-    return C_FUNCTIONS.get(ref)
+    """``(C name, files)`` of a twin function reference (``module:name``), or None when it has no C
+    implementation. Found by the full reference, else by the function name (a twin that moved module)."""
+    if ref is None:
+        return None
+    return C_FUNCTIONS.get(ref) or _BY_NAME.get(ref.split(":")[-1])
 
 
 def parameter_names(cname, files):

@@ -545,8 +545,10 @@ def _c_cache_dir():
     return d
 
 
-def c_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
+def c_loop(fused, *, qdot_max=None, cos_margin=None):
     """The loop's step in C (:class:`CLoop`), generated from its spec, built and cached by source hash.
+
+    ``qdot_max``, ``cos_margin``: health-limit overrides; None: the blocks' own (the plant's fields).
 
     Raises
     ------
@@ -560,6 +562,13 @@ def c_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
 
     _compiler()
     fl = _fused(fused)
+    if qdot_max is None or cos_margin is None:
+        own = fl.health_limits()
+        if own is None:
+            raise CodegenError("the blocks hold different health limits (qdot_max, cos_margin); the C step "
+                               "checks one pair: pass qdot_max= and cos_margin=")
+        qdot_max = own[0] if qdot_max is None else qdot_max
+        cos_margin = own[1] if cos_margin is None else cos_margin
     spec = loop_spec(fl, _infer_n(fl))
     gen = LoopC(spec, fl)
     src = gen.source()

@@ -38,6 +38,7 @@ import warnings
 import numpy as np
 
 from .._backend import use_numba
+from .._validation import check_health_limits
 from ..blocks import Kernel
 
 try:  # the compiled whole-loop step (issue 16); optional until it lands
@@ -48,7 +49,7 @@ except ImportError:  # pragma: no cover - depends on the branch
     class NotCompilable(TypeError):
         """Stand-in for :class:`spherectl.sim.compiled.NotCompilable` when the package is absent."""
 
-__all__ = ["run_engine", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
+__all__ = ["run_engine", "run_sampled", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
 
 REASONS = {1: "non-finite state", 2: "qdot limit", 3: "singular", 4: "non-finite output", 5: "state out of range"}
 KERNEL_ERROR = 9
@@ -100,12 +101,13 @@ class EngineResult:
         return out
 
 
-def compiled_loop(fl, *, qdot_max=1e3, cos_margin=1e-2):
+def compiled_loop(fl, *, qdot_max=None, cos_margin=None):
     """The compiled loop step of ``fl`` (``CompiledLoop``), or ``(None, reason)`` when it cannot run.
 
     Returns ``(compiled, reason)``; ``compiled`` is None when the compiled
     package is absent, numba is off (:func:`spherectl.set_backend`) or a block
-    has no numba twin.
+    has no numba twin. The health limits are the blocks' own
+    (:meth:`FusedLoop.health_limits`) unless overridden.
     """
     if compile_loop is None:
         return None, "the compiled loop step (spherectl.sim.compiled) is not installed"
@@ -118,16 +120,21 @@ def compiled_loop(fl, *, qdot_max=1e3, cos_margin=1e-2):
 
 
 def check_limits(qdot_max, cos_margin):
-    """Validated ``(qdot_max, cos_margin)``: ``qdot_max > 0`` (``inf``: no limit), ``0 <= cos_margin < 1``."""
-    for v, name in ((qdot_max, "qdot_max"), (cos_margin, "cos_margin")):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name} must be a real number, got {type(v).__name__}")
-    qdot_max, cos_margin = float(qdot_max), float(cos_margin)
-    if not qdot_max > 0:
-        raise ValueError(f"qdot_max must be > 0 rad/s (inf for no limit), got {qdot_max}")
-    if not 0 <= cos_margin < 1:
-        raise ValueError(f"cos_margin must be in [0, 1), got {cos_margin}")
-    return qdot_max, cos_margin
+    """Validated health-limit overrides ``(qdot_max, cos_margin)``: ``qdot_max > 0`` (``inf``: no limit),
+    ``0 <= cos_margin < 1``; ``None`` (kept) means the blocks' own limits (the plant's fields,
+    :func:`spherectl.spherical_motor`)."""
+    q = None if qdot_max is None else check_health_limits(qdot_max, 0.0)[0]
+    c = None if cos_margin is None else check_health_limits(np.inf, cos_margin)[1]
+    return q, c
+
+
+def deprecated_limits(qdot_max, cos_margin, where, stacklevel=3):
+    """Warn (``DeprecationWarning``) when ``where`` was given the old engine arguments; return them validated."""
+    if qdot_max is not None or cos_margin is not None:
+        warnings.warn(f"{where}(qdot_max=..., cos_margin=...) is deprecated: the health limits are plant fields, "
+                      "spherical_motor(qdot_max=..., cos_margin=...) (the values given here still override them)",
+                      DeprecationWarning, stacklevel=stacklevel)
+    return check_limits(qdot_max, cos_margin)
 
 
 class _Run:
@@ -197,8 +204,8 @@ class _Run:
         self.fail(r, 4, k)
 
 
-def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, consume=None, qdot_max=1e3,
-               cos_margin=1e-2, compiled="auto", row_loop=None, progress=None):
+def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, consume=None, qdot_max=None,
+               cos_margin=None, compiled="auto", row_loop=None, progress=None):
     """Step ``N`` scenarios of the sampled fused loop ``fl`` on the time grid ``t`` from ``x0`` ``(N, nx)``.
 
     Parameters
@@ -218,8 +225,9 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
     consume : callable, optional
         ``consume(k0, Yb)`` with ``Yb`` ``(N, nb, m)`` per time block (NaN for
         failed rows), e.g. streaming metrics.
-    qdot_max, cos_margin : float
-        Limits handed to the kernels' ``health`` hooks.
+    qdot_max, cos_margin : float, optional
+        Overrides of the blocks' health limits (default: their own, the plant's
+        ``qdot_max``/``cos_margin`` fields; :meth:`~spherectl.blocks.Kernel.health_limits`).
     compiled : "auto", bool or CompiledLoop
         ``"auto"``: the compiled loop step when it can run; ``False``: NumPy.
     row_loop : callable, optional
@@ -303,6 +311,36 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
             X[r, max(run.k_fail[r], 0):] = np.nan
     return EngineResult(t, run.code, run.k_fail, run.reason.astype(str), run.block.astype(str),
                         run.signal.astype(str), rec, X, cl is not None, run.exception)
+
+
+def run_sampled(fl, t, x0, *, record_states=True):
+    """Sampled simulation of the fused loop ``fl`` on ``t`` from ``x0`` (``(nx,)`` or ``(N, nx)``), NumPy kernels.
+
+    :func:`run_engine` with ``compiled=False`` and no ``qdot``/``cos`` limits (the
+    reference the compiled step is tested against). This was ``FusedLoop.run_sampled``:
+    it lives here so that the fused loop does not import the engine that imports it.
+
+    Returns
+    -------
+    (X, Yout) : ndarray ``(..., n_t, nx)`` or None, ndarray ``(..., n_t, noutputs)``
+        Time on axis -2; failed rows hold NaN from their failure on.
+
+    Examples
+    --------
+    >>> import numpy as np, spherectl as sc
+    >>> from spherectl.sim import FusedLoop, initial_state, time_grid
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=1e-3), sc.references.step(0.1, dt=1e-3),
+    ...                       sc.controller("ctc", dt=1e-3))
+    >>> X, Y = run_sampled(FusedLoop(loop), time_grid(loop, 0.01), initial_state(loop))
+    >>> X.shape, Y.shape
+    ((11, 6), (11, 30))
+    """
+    x0 = np.asarray(x0, float)
+    single = x0.ndim == 1
+    res = run_engine(fl, t, x0[None] if single else x0, record_states=record_states, compiled=False,
+                     qdot_max=np.inf, cos_margin=0.0)
+    X, Y = res.states, fl.outputs_from_columns(res.recorded)
+    return (X[0] if single and X is not None else X), (Y[0] if single else Y)
 
 
 def _records_states(cl):

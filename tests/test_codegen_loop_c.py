@@ -79,3 +79,20 @@ def test_export_loop_writes_runner(tmp_path):
 def test_run_batch_bad_method():
     with pytest.raises(ValueError, match="method must be None or 'c'"):
         run_batch(loop_for("smc-bl"), 0.01, n=1, method="numba")
+
+
+@needs_cc
+def test_block_without_c_is_named():
+    from spherectl.codegen import CodegenError
+    from spherectl.motor.torque_blocks import actuator_chain
+
+    loop = sc.closed_loop(sc.spherical_motor(dt=DT), sc.references.circle(0.35, 4.0, dt=DT),
+                          sc.controller("smc-bl", dt=DT), actuator=actuator_chain(dt=DT))
+    with pytest.raises(CodegenError, match="block 'allocator'.*no C implementation"):
+        sc.simulate(loop, 0.01, method="c")
+
+
+def test_method_c_refuses_continuous_loops():
+    loop = sc.closed_loop(sc.spherical_motor(), sc.references.circle(0.35, 4.0), sc.controller("smc-bl"))
+    with pytest.raises(ValueError, match="method='c' needs a sampled loop"):
+        sc.simulate(loop, 0.01, method="c")

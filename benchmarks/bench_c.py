@@ -55,9 +55,12 @@ def test_controller_step(benchmark, tmp_path, proposed_inputs, fis):
     h = load_c(tmp_path)
     h.reset()
     benchmark(h.run, Y)
-    us = benchmark.stats.stats.mean / len(Y) * 1e6
+    st = benchmark.stats.stats
+    us, us_min = st.mean / len(Y) * 1e6, st.min / len(Y) * 1e6
     benchmark.extra_info["us_per_step"] = us
-    print(f"\nproposed ({fis} FIS): {us:.3f} us per step (target {2.0 if fis == 'exact' else 0.3} us)")
+    benchmark.extra_info["us_per_step_min"] = us_min
+    print(f"\nproposed ({fis} FIS): {us_min:.3f} us per step (min; mean {us:.3f}; target "
+          f"{2.0 if fis == 'exact' else 0.3} us)")
 
 
 class _HandPar(ctypes.Structure):

@@ -51,8 +51,11 @@ class Arg:
         """Struct member declaration."""
         if not self.shape:
             return f"{_SCAL[self.letter]} {member};"
-        return f"{_ELEM[self.letter]} {member}[{max(self.size, 1)}];" + (f"  /* {self.shape[0]} x {self.shape[1]} */"
-                                                                  if len(self.shape) == 2 else "")
+        return f"{_ELEM[self.letter]} {member}[{max(self.size, 1)}];"
+
+    def shape_note(self):
+        """``"14 x 17: "`` for a 2-D table (stored flat, row-major), else empty."""
+        return f"{self.shape[0]} x {self.shape[1]}: " if len(self.shape) == 2 else ""
 
     def view(self, ptr):
         """The C argument expression for a pointer ``ptr`` to the data (arrays) or the value (scalars)."""
@@ -212,6 +215,24 @@ def y_labels(fused):
     return labels
 
 
+#: Header comments of the FIS tables (the FIS as data) and other named parameters.
+_DOCS = {
+    "IN": "FIS input terms, one row each: nk, input, breakpoints xs[K], ys[K], segment a[K+1], b[K+1], flag",
+    "OUT": "FIS output sets, one row each: breakpoints, segment coefficients, sloped pieces, heights, support",
+    "RUL": "FIS rules, one row each: term per input (1-based; <0 NOT; 0 any), connective (0 AND, 1 OR), "
+           "consequent set, weight",
+    "ST": "FIS static defuzzification candidates (breakpoints of the output sets)",
+    "P": "FIS sizes and operators: n_in, terms, K, sets, Kout, S, H, rules, and, or, imp, agg, defuzz, "
+         "lo, hi, default, n_static, n_sets, n_candidates",
+    "a0": "lookup table axis of input 0", "a1": "lookup table axis of input 1",
+    "flat": "lookup table values, row-major (input 0 major)", "uni": "axis uniformly spaced (0/1)",
+    "k_e": "input scaling of e", "k_d": "input scaling of edot", "k_u": "output scaling",
+    "lo": "FIS input lower bounds (clip)", "hi": "FIS input upper bounds (clip)",
+    "TE": "e terms (triangles a, b, c)", "TD": "edot terms (triangles a, b, c)",
+    "theta0": "initial / leakage-target consequents (3 x rules)",
+}
+
+
 class ControllerC:
     """The firmware step of the blocks ``ctrl`` of a spec (one scenario), as C text and layout."""
 
@@ -251,7 +272,8 @@ class ControllerC:
         for bl in self.blocks:
             for a in bl.args:
                 if a.kind != "scratch":
-                    out.append((_member(bl, a), a, a.shape, bl.row_value(a, 0), f"block {bl.name}"))
+                    doc = f"block {bl.name}" + (f": {_DOCS[a.name]}" if a.name in _DOCS else "")
+                    out.append((_member(bl, a), a, a.shape, bl.row_value(a, 0), doc))
             if bl.matrix is not None:
                 m = np.asarray(bl.matrix, float)
                 out.append((_ident(f"{bl.name}_M"), Arg("M", "static", "f", m.shape, m), m.shape, m,
@@ -298,12 +320,12 @@ class ControllerC:
                 L.append(f"    {N}_real {nm};  /* {doc} */")
                 continue
             d = a.decl(nm).replace("sc_real", f"{N}_real")
-            L.append(f"    {d}  /* {doc} */" if "/*" not in d else f"    {d[:-2]}, {doc} */")
+            L.append(f"    {d}  /* {a.shape_note()}{doc} */")
         L += [f"}} {N}_params;", "", "typedef struct {",
               f"    {N}_real x[{max(self.nx, 1)}];  /* controller states */",
               "    int64_t k;  /* steps taken (time k dt) */"]
         for nm, a in self.scratch_members():
-            L.append(f"    {a.decl(nm).replace('sc_real', N + '_real')}  /* work buffer */")
+            L.append(f"    {a.decl(nm).replace('sc_real', N + '_real')}  /* {a.shape_note()}work buffer */")
         L += [f"}} {N}_state;", "",
               f"/* Fill p with the exported gains and s with the initial state. */",
               f"void {N}_init({N}_params *p, {N}_state *s);",

@@ -70,10 +70,14 @@ def test_method_c_refused_without_compiler(monkeypatch):
 
 
 def test_export_loop_writes_runner(tmp_path):
-    files = export_c(loop_for("smc-bl"), tmp_path, name="lp")
+    files = export_c(loop_for("proposed"), tmp_path, name="lp")
     h = (tmp_path / "lp.h").read_text()
-    assert "int lp_run(" in h and "x[0] = motor" in h
+    assert "int lp_run(" in h and "x[3] = motor" in h
     assert len(files) == 4
+    if find_compiler() is not None:
+        from spherectl.codegen import compile_check
+
+        compile_check(str(tmp_path / "lp.c"), include_dir=str(tmp_path))
 
 
 def test_run_batch_bad_method():

@@ -100,3 +100,15 @@ def test_method_c_refuses_continuous_loops():
     loop = sc.closed_loop(sc.spherical_motor(), sc.references.circle(0.35, 4.0), sc.controller("smc-bl"))
     with pytest.raises(ValueError, match="method='c' needs a sampled loop"):
         sc.simulate(loop, 0.01, method="c")
+
+
+@needs_cc
+def test_run_batch_c_per_row_noise_seeds():
+    d = sc.signals.band_limited_white_noise([1e-8, 1e-8, 1e-8], 0.002, seed=0, dt=DT)
+    loop = loop_for("proposed", disturbance=d)
+    scen = {"disturbance.seed": [1, 2, 3]}
+    a = run_batch(loop, 0.3, scen, keep=True, compiled=False)
+    b = run_batch(loop, 0.3, scen, keep=True, method="c")
+    dcols = [i for i, lab in enumerate(loop.output_labels) if lab.startswith("d[")]
+    assert not np.allclose(a.outputs[0][:, dcols], a.outputs[1][:, dcols])   # the seeds differ per row
+    np.testing.assert_allclose(b.outputs, a.outputs, rtol=0, atol=1e-12)

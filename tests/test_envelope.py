@@ -159,7 +159,7 @@ def test_heldout_families_are_disjoint_from_training_by_family():
 def test_needed_torque_along_the_trajectory_is_the_applied_torque_on_a_clean_run():
     """Newton: on a noise-free run with an ideal actuator the plant's inverse dynamics along its own
     trajectory give back the torque that was applied (to the sampling's O(dt^2))."""
-    from spherectl.experiments.scenario import needed_torque, share_of
+    from spherectl.analysis.torque_share import needed_torque, share_of
 
     dt = 1e-3
     p = sc.MotorParams.default().replace(friction=[2e-4, 1e-4, 1e-4], com_offset=5e-5)

@@ -10,7 +10,7 @@ import control
 import numpy as np
 
 from ..loops import check_loop, loop_blocks
-from ..sim.simulate import initial_state
+from ..sim.initial import initial_state
 
 __all__ = ["linearize_loop", "closed_loop_poles", "loop_transfer", "axis_margins", "pole_scan", "hold_reference",
            "smooth_part", "fuzzy_plane", "preset_margins", "DEFAULT_ORIENTATIONS"]
@@ -128,17 +128,40 @@ def axis_margins(T):
     return out
 
 
+def _sample_time(L):
+    """``L.dt`` as a float: 0 for continuous (``0``/``None``), 1.0 for an unspecified sampled ``True``.
+
+    (``L.dt in (0, None, True)`` would take ``dt = 1.0`` for ``True``: ``1.0 == True``.)
+    """
+    if L.dt is None or L.dt is False:
+        return 0.0
+    if L.dt is True:
+        return 1.0
+    return float(L.dt)
+
+
 def _freq(L, w):
-    """Frequency response of a SISO system at ``w`` (rad/s): ``L(jw)`` or ``L(exp(jw dt))``."""
-    dt = 0 if L.dt in (0, None) else (1.0 if L.dt is True else float(L.dt))
+    """Frequency response of a SISO system at ``w`` (rad/s): ``L(jw)`` or ``L(exp(jw dt))``.
+
+    All frequencies at once: one batched ``(zI - A) X = B`` solve over the
+    stacked frequencies (what ``control.frequency_response`` returns, without
+    its per-point Python loop over a MIMO evaluation).
+    """
+    dt = _sample_time(L)
     A, B, C, D = (np.asarray(m, float) for m in (L.A, L.B, L.C, L.D))
     w = np.atleast_1d(np.asarray(w, float))
     z = np.exp(1j * w * dt) if dt else 1j * w
     n = A.shape[0]
     if n == 0:
         return np.full(w.shape, D[0, 0], complex)
-    I = np.eye(n)
-    return np.array([(C @ np.linalg.solve(zi * I - A, B))[0, 0] + D[0, 0] for zi in z])
+    out = np.empty(w.shape, complex)
+    step = max(1, 2 ** 22 // (16 * n * n))  # frequencies per batched solve (about 4 MB of matrices)
+    for k in range(0, z.size, step):
+        zk = z[k:k + step]
+        M = zk[:, None, None] * np.eye(n) - A  # (m, n, n)
+        X = np.linalg.solve(M, np.broadcast_to(B[:, :1], (zk.size, n, 1)))
+        out[k:k + step] = (C[0] @ X[..., 0].T) + D[0, 0]
+    return out
 
 
 def _margins(L, w_min=1e-6, n=3000):
@@ -153,7 +176,7 @@ def _margins(L, w_min=1e-6, n=3000):
     """
     from scipy.optimize import brentq
 
-    dt = 0 if L.dt in (0, None) else (1.0 if L.dt is True else float(L.dt))
+    dt = _sample_time(L)
     w_hi = np.pi / dt * (1 - 1e-9) if dt else 1e6
     w = np.geomspace(max(w_min, 1e-3), w_hi, n)
     H = _freq(L, w)
@@ -272,43 +295,11 @@ def fuzzy_plane(block, *, fit=0.1, n=21):
     (Kp, Kd) : ndarray, shape (3,) each
         N m/rad and N m s/rad.
     """
-    k = block.kernel
-    ranges = getattr(k, "fis", None)
-    if ranges is not None:
-        (e_lo, e_hi), (d_lo, d_hi) = k.fis.input_ranges
-    else:
-        (e_lo, e_hi), (d_lo, d_hi) = k.e_range, k.d_range
-    g = np.linspace(-fit, fit, n)
-    a, b = np.meshgrid(g, g, indexing="ij")
-    xe = a.reshape(-1, 1) * max(abs(e_lo), abs(e_hi)) / k.k_e
-    xd = b.reshape(-1, 1) * max(abs(d_lo), abs(d_hi)) / k.k_d
-    u = np.concatenate([xe, xd] + ([np.zeros_like(xe)] if block.ninputs == 9 else []), axis=1)
-    x = np.broadcast_to(k.initial_state(), (u.shape[0], k.nstates))
-    tau = k.output(0.0, x, u)
-    Kp, Kd = np.zeros(3), np.zeros(3)
-    for j in range(3):
-        A = np.stack([xe[:, j], xd[:, j]], 1)
-        Kp[j], Kd[j] = np.linalg.lstsq(A, tau[:, j], rcond=None)[0]
-    return Kp, Kd
-
-
-def _linear_equivalent(block, fit):
-    """LTI stand-in of a fuzzy equivalent: ``Kp e + Kd edot`` (+ the centre-rule integrator ``gamma S``)."""
-    k = block.kernel
-    Kp, Kd = fuzzy_plane(block, fit=fit)
-    dt = 0 if block.dt in (0, None) else block.dt
-    ins = list(block.input_labels)
-    D = np.hstack([np.diag(Kp), np.diag(Kd)])
-    if block.ninputs == 9:  # adaptive: at e = edot = 0 only the centre rule fires, theta_c' = gamma S - sigma theta_c
-        gam, sig = np.asarray(k.gamma, float), np.asarray(k.sigma, float)
-        A = np.diag(-sig) if not dt else np.diag(1.0 - dt * sig)
-        B = np.hstack([np.zeros((3, 6)), np.diag(gam if not dt else dt * gam)])
-        C = np.eye(3)
-        D = np.hstack([D, np.zeros((3, 3))])
-        return control.ss(A, B, C, D, dt=dt, inputs=ins, outputs=list(block.output_labels),
-                          states=[f"theta_c[{j}]" for j in range(3)], name=block.name)
-    return control.ss(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((3, 0)), D, dt=dt, inputs=ins,
-                      outputs=list(block.output_labels), name=block.name)
+    plane = getattr(getattr(block, "kernel", None), "small_signal_plane", None)
+    if plane is None:
+        raise TypeError(f"block must be a fuzzy equivalent block (its kernel has small_signal_plane), got "
+                        f"{type(block).__name__} {getattr(block, 'name', '')!r}")
+    return plane(fit=fit, n=n)
 
 
 def smooth_part(controller, *, fit=0.1):
@@ -319,27 +310,23 @@ def smooth_part(controller, *, fit=0.1):
     one plus its centre-rule integrator ``theta_c' = gamma S`` (at ``e = edot = 0``
     only the Z/Z rule fires, so the other 48 consequents of each axis do not move
     in the linearisation). The result is what :func:`loop_transfer` can linearise.
+    Each block's kernel says what stands in for it
+    (:meth:`spherectl.blocks.Kernel.linear_standin`; None keeps the block), so a
+    new non-smooth block gives its own stand-in without an edit here.
 
     Returns
     -------
     Controller
     """
     from ..controllers import Controller
-    from ..controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel
-    from ..controllers.fuzzy_equivalent import FuzzyEquivalentKernel
-    from ..controllers.switching import SwitchingKernel, switching_law
 
     if not isinstance(controller, Controller):
         raise TypeError(f"controller must be a Controller, got {type(controller).__name__}")
     blocks = []
     for b in controller.blocks:
-        k = getattr(b, "kernel", None)
-        if isinstance(k, (FuzzyEquivalentKernel, AdaptiveFuzzyEquivalentKernel)):
-            b = _linear_equivalent(b, fit)
-        elif isinstance(k, SwitchingKernel) and k.law == "sign":
-            b = switching_law(k.K, law="sat", phi=k.phi, Kv=k.Kv, input=b.input_labels[0].split("[")[0],
-                              name=b.name, dt=0 if b.dt in (0, None) else b.dt)
-        blocks.append(b)
+        k = getattr(b, "kernel", None)  # each kernel says what stands in for its block (Kernel.linear_standin)
+        standin = k.linear_standin(b, fit=fit) if k is not None else None
+        blocks.append(b if standin is None else standin)
     return Controller(f"smooth part of {controller.name}", tuple(blocks), {}, controller.dt)
 
 

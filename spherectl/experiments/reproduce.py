@@ -12,6 +12,7 @@ from ..motor import MotorParams, inertia_matrix
 from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDA_DT_MAX, LAMBDAS, SAMPLING_LAMBDAS, actuator_scenarios,
                     claim_verdicts, comparison_scenarios, lambda_limits, sampling_limit, table_csv)
 from .provenance import provenance_markdown
+from ._tables import md_table
 
 __all__ = ["reproduce", "lyapunov_evidence"]
 
@@ -42,14 +43,10 @@ def lyapunov_evidence(result, band=V_BAND):
             "v_ratio": float(V[-1] / V[0])}
 
 
-def _md_table(rows, cols, fmt=None):
-    fmt = fmt or {}
-    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
-    body = "".join("| " + " | ".join(fmt.get(c, "{}").format(r[c]) for c in cols) + " |\n" for r in rows)
-    return head + body
+_md_table = md_table  # the report's tables (experiments._tables, shared with experiments.realistic)
 
 
-def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1):
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned=True, jobs=1, realistic="auto"):
     """Run every experiment and write the results.
 
     Parameters
@@ -63,14 +60,19 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         Progress messages (``print`` by default; pass ``lambda *a: None`` to silence).
     actuator : bool
         Include the coil-current (torque model) experiment.
-    tuned : {"auto", True, False}
-        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
-        ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it about triples the run time (76 runs of 8 s per preset), so it is then skipped with a
-        message and a report note (pass ``True`` to run it).
+    tuned : {True, False, "auto"}
+        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode;
+        76 runs of 8 s per preset). Default ``True``: the complete job. ``"auto"``: only when the compiled
+        loop step can run (numba installed and not switched off), skipped with a message and a report note
+        on the NumPy engine, where it about triples the run time.
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
         here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
+    realistic : {"auto", True, False}
+        Include the ``realistic`` condition (issue 21, :mod:`spherectl.experiments.realistic`: every preset
+        with real sensing and coil drive, robustness curves, claims restated; ``realistic.csv`` and a
+        report section). ``"auto"``: when the compiled loop step can run and not in quick mode (on NumPy
+        the coil drive costs milliseconds per step).
 
     Returns
     -------
@@ -93,6 +95,12 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
             log("tuned comparison skipped: it needs the compiled loop step (pip install spherectl[fast]) to take "
                 "seconds; pass tuned=True (CLI: --tuned) to run it on the NumPy engine (about a minute more on 2 cores)")
     run_tuned = bool(tuned) and not quick
+    if realistic not in ("auto", True, False):
+        raise ValueError(f"realistic must be 'auto', True or False, got {realistic!r}")
+    if realistic == "auto":
+        from .._backend import use_numba
+
+        realistic = use_numba() and not quick
     if tuned is True and quick:
         log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
     out = Path(out_dir)
@@ -102,6 +110,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
     def note(msg):
         log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
+
+    note(_plan_line(quick, run_tuned, actuator, jobs, realistic))
 
     # --- the tasks: independent pieces, each writing its own figures ------------------------------
     tasks = []
@@ -149,6 +159,14 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
             if p in _FZ:
                 tasks.append(rt.Task(f"shares/{p}", rt.shares_task, (p,), 2.0))
 
+    if realistic:  # issue 21: every preset under real sensing and actuation, robustness curves
+        from ..controllers import PRESETS
+
+        rT, rt0 = (1.0, 0.5) if quick else (4.0, 2.0)
+        for p in PRESETS:
+            tasks.append(rt.Task(f"realistic/{p}", rt.realistic_task, (p, rT, rt0), 2.0))
+        tasks.append(rt.Task("robustness", rt.robustness_task, ("proposed", rT, rt0, str(out)), 3.0))
+
     def done(key, res):
         if key.startswith("table/"):
             for r in res["results"]:
@@ -156,6 +174,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         else:
             note(f"{key} done")
 
+    note(f"{len(tasks)} tasks on {rt.default_jobs() if jobs == 'auto' else jobs} worker process(es); "
+         "a line per finished task follows")
     got = rt.run_tasks(tasks, jobs, done=done)
     files = [f for r in got.values() if isinstance(r, dict) for f in r.get("files", [])]
 
@@ -212,13 +232,37 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it would about triple the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
     report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients, sampling)
-    (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))
+    real_md, real_rows = "", []
+    if realistic:
+        from .realistic import claims_under_realistic, realistic_csv, realistic_markdown
+
+        real_rows = [r for k in got if k.startswith("realistic/") for r in got[k]]
+        (out / "realistic.csv").write_text(realistic_csv(real_rows))
+        files.append(str(out / "realistic.csv"))
+        real_md = realistic_markdown(real_rows, got["robustness"]["curves"], claims_under_realistic(real_rows, claims))
+    (out / "report.md").write_text(report + real_md + tuned_md + "\n"
+                                   + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
     note(f"wrote {len(files)} files to {out}")
-    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp}
+    return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp,
+            "realistic": real_rows}
 
 
 FUZZY_PRESETS = ("proposed", "proposed-adaptive")
+
+
+def _plan_line(quick, run_tuned, actuator, jobs, realistic=False):
+    """The first progress line: what runs, on which engine, and whether loop steps are compiled first."""
+    from .._backend import use_numba
+
+    parts = ["comparison table (6 presets x 4 conditions)", "lambda sweeps", "claim 4 (Lyapunov)", "margins",
+             "FIS"] + (["coil-current limits"] if actuator else []) + (["tuned comparison"] if run_tuned else []) + (["realistic sensing and drive"] if realistic else [])
+    what = ("quick smoke run (1 s horizons): " if quick else "") + ", ".join(parts)
+    if use_numba():
+        engine = "engine: compiled loop step (numba); compiling the loop steps (first run only, then cached)"
+    else:
+        engine = "engine: NumPy (install the 'fast' extra for the compiled loop step)"
+    return f"running {what}; {engine}"
 
 
 def _tuned_section(table, markdown):

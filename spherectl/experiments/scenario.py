@@ -18,6 +18,7 @@ from ..controllers import torque_saturation
 from ..loops import closed_loop
 from ..motor import MotorParams, inverse_dynamics, spherical_motor
 from ..signals import band_limited_white_noise, noise_power_for_fraction
+from ..analysis.torque_share import needed_torque, share_of  # noqa: F401  (re-exported)
 from ..signals.references import circle
 from ..sim.simulate import simulate
 
@@ -129,11 +130,14 @@ def reference_torque(scenario):
     return inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], scenario.nominal)
 
 
-def build_loop(scenario, *, disturbance=False):
+def build_loop(scenario, *, disturbance=False, hardware=None):
     """The python-control loop of a scenario (reference, controller, actuator, plant, noise).
 
     ``disturbance=True`` adds the noise block even without noise (power 0), so that
     noisy and noise-free scenarios share one loop structure (for batches).
+    ``hardware``: a :class:`spherectl.hardware.Hardware` bundle (e.g.
+    ``spherectl.hardware.realistic(dt)``) wired by :func:`~spherectl.closed_loop`'s
+    keywords; its coil drive, if any, replaces the scenario's ideal actuator.
     """
     s = scenario
     dt = s.dt
@@ -152,6 +156,14 @@ def build_loop(scenario, *, disturbance=False):
         power = (noise_power_for_fraction(reference_torque(s), s.noise_fraction, sample_time=s.noise_sample_time)
                  if s.noise_fraction > 0 else np.zeros(3))
         dist = band_limited_white_noise(power, s.noise_sample_time, seed=s.seed, dt=dt)
+    if hardware is not None:
+        hw = dict(hardware)
+        if hw.get("drive") is not None:
+            if s.actuator == "coils" or np.isfinite(s.torque_limit):
+                raise ValueError(f"scenario {s.name!r}: the hardware's coil drive replaces the actuator; use "
+                                 "actuator='ideal' without a torque limit (or a bundle without a drive)")
+            actuator = None
+        return closed_loop(plant, ref, ctrl, disturbance=dist, actuator=actuator, **hw)
     return closed_loop(plant, ref, ctrl, disturbance=dist, actuator=actuator)
 
 
@@ -215,37 +227,6 @@ def torque_shares(result):
     teq = M.signal(r, "tau_eq")
     vals = [M.rms(t, x, s.t_start, axis_total=True) for x in (teq, ideal, teq - ideal)]
     return {k: float(v) for k, v in zip(keys, vals)}
-
-
-def needed_torque(t, q, qdot, params):
-    """The torque the true plant needs to move along the trajectory it actually moved, ``(n - 1, 3)``.
-
-    Over each sample interval ``[t_k, t_k+1)`` (the held torque ``tau_k``): the
-    inverse dynamics of ``params`` at the interval's midpoint state with the
-    interval's mean acceleration ``(qdot_k+1 - qdot_k) / (t_k+1 - t_k)``; on a
-    noise-free run this is the applied torque to ``O(dt^2)``.
-    """
-    t, q, qdot = np.asarray(t, float), np.asarray(q, float), np.asarray(qdot, float)
-    h = np.diff(t)[:, None]
-    return inverse_dynamics(0.5 * (q[1:] + q[:-1]), 0.5 * (qdot[1:] + qdot[:-1]), np.diff(qdot, axis=0) / h, params)
-
-
-def share_of(t, tau_eq, need, t_start):
-    """``(share, mismatch)`` of an equivalent torque against the needed torque over ``t >= t_start``:
-    ``RMS(tau_eq) / RMS(need)`` and ``RMS(tau_eq - need) / RMS(need)`` (norms over the axes).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> t = np.linspace(0, 1, 101); need = np.c_[np.sin(6 * t), np.cos(6 * t), 0 * t]
-    >>> [round(v, 6) for v in share_of(t, 0.9 * need, need, 0.0)]
-    [0.9, 0.1]
-    """
-    t = np.asarray(t, float)
-    n = min(len(t), len(tau_eq), len(need))
-    t, tau_eq, need = t[:n], np.asarray(tau_eq, float)[:n], np.asarray(need, float)[:n]
-    r = [float(M.rms(t, x, t_start, axis_total=True)) for x in (tau_eq, need, tau_eq - need)]
-    return r[0] / r[1], r[2] / r[1]
 
 
 def run(scenario, *, method="auto"):

@@ -220,16 +220,16 @@ def torque_shares_on(preset, gains, sets, *, t_start=None):
 
     Each set runs as one batch with full trajectories; the needed torque is
     the true plant's inverse dynamics along the trajectory it actually moved
-    (:func:`spherectl.experiments.scenario.needed_torque`), and
+    (:func:`spherectl.analysis.torque_share.needed_torque`), and
     ``share = RMS(tau_eq) / RMS(needed)``, ``mismatch = RMS(tau_eq - needed) /
-    RMS(needed)`` over the metric window (:func:`~spherectl.experiments.scenario.share_of`).
+    RMS(needed)`` over the metric window (:func:`~spherectl.analysis.torque_share.share_of`).
 
     Returns
     -------
     dict
         ``{set name: {"share": (n,), "mismatch": (n,), "ok": (n,) bool}}``.
     """
-    from ..experiments.scenario import needed_torque, share_of
+    from ..analysis.torque_share import needed_torque, share_of
     from ..motor.params import ParamBatch
     from ..motor import MotorParams
     from ..sim.batch import run_batch

@@ -173,3 +173,15 @@ def test_needed_torque_along_the_trajectory_is_the_applied_torque_on_a_clean_run
     assert np.abs(need - tau).max() <= 2e-3 * np.abs(tau).max()
     share, mism = share_of(r.time[:-1], tau, need, 0.2)
     assert share == pytest.approx(1.0, abs=2e-3) and mism < 2e-3
+
+
+def test_claim3_grid_is_one_the_sampled_loop_holds_and_the_sampling_runs_are_apart():
+    from spherectl.experiments.paper import LAMBDA_DT_MAX, LAMBDAS, SAMPLING_LAMBDAS, lambda_scenarios
+
+    dt = 1e-3
+    assert max(LAMBDAS) * dt <= LAMBDA_DT_MAX < 1 and min(SAMPLING_LAMBDAS) * dt > LAMBDA_DT_MAX
+    assert [s.gains["lam"] for s in lambda_scenarios("smc-bl")] == list(LAMBDAS)
+    with pytest.raises(ValueError, match="lambda dt"):
+        lambda_scenarios("smc-bl", (2560.0,))
+    names = [s.name for s in lambda_scenarios("smc-bl", SAMPLING_LAMBDAS, sampling=True)]
+    assert names == ["sampling/smc-bl/640", "sampling/smc-bl/2560"]

@@ -156,6 +156,7 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
 
         for p in load_tuned_gains()["presets"]:
             tasks.append(rt.Task(f"tuned/{p}", rt.compare_task, (p,), 4.0))
+            tasks.append(rt.Task(f"transfer/{p}", rt.transfer_task, (p,), 1.0))
             if p in _FZ:
                 tasks.append(rt.Task(f"shares/{p}", rt.shares_task, (p,), 2.0))
 
@@ -226,8 +227,10 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         if st is not None:
             st.to_csv(out / "heldout_shares.csv")
             files.append(str(out / "heldout_shares.csv"))
-        tuned_md = _tuned_section(cmp, comparison_markdown(cmp)) + _family_section(ft, family_markdown(ft), st,
-                                                                                   shares_markdown(st) if st else "")
+        trows = [r for k in got if k.startswith("transfer/") for r in got[k]]
+        tuned_md = (_tuned_section(cmp, comparison_markdown(cmp))
+                    + _family_section(ft, family_markdown(ft), st, shares_markdown(st) if st else "")
+                    + _transfer_section(trows))
     elif not quick:
         tuned_md = ("\n## Tuned comparison\n\nNot run (on the NumPy engine it would about triple the run time): "
                     "`spherectl reproduce --tuned`, or install the numba extra (`pip install spherectl[fast]`).\n")
@@ -282,6 +285,22 @@ def _tuned_section(table, markdown):
             "off. Objective: mean + CVaR_0.8 over scenarios of RMS tracking error (deg) + 0.01 x torque total "
             "variation (N m/s); a failed run or one that loses the reference counts 1e6.\n\n"
             + markdown + "\n")
+
+
+def _transfer_section(rows):
+    """Report section: the transfer check (a plant and paths never used in design or training)."""
+    if not rows:
+        return ""
+    s = ["\n## Transfer check: a plant and paths never used in design or training (issue 20)\n\n",
+         "Plant: Ia +25 %, Ip -20 %, centre of mass 0.1 mm off (gravity), viscous friction 2e-4 N m s/rad. Paths: "
+         "a 25 deg / 6 s figure-eight and a 30 deg / 3 s circle; clean and with the 40 % noise; from rest at the "
+         "reference's start and from 8 and 20 deg off. Shipped gains; metrics from t = 3 s of 8 s.\n\n",
+         "| preset | worst RMS (deg) | worst max error (deg) | runs lost / failed |\n|---|---|---|---|\n"]
+    for p in dict.fromkeys(r["preset"] for r in rows):
+        rs = [r for r in rows if r["preset"] == p]
+        s.append(f"| {p} | {max(r['rms_deg'] for r in rs):.3g} | {max(r['max_deg'] for r in rs):.3g} | "
+                 f"{sum(r['lost'] for r in rs)} / {sum(not r['ok'] for r in rs)} of {len(rs)} |\n")
+    return "".join(s)
 
 
 def _family_section(ft, fmd, st, smd):

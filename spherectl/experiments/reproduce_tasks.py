@@ -242,6 +242,23 @@ def compare_task(preset):
     return compare(presets=[preset])
 
 
+def transfer_task(preset):
+    """The transfer check of one preset (issue 20): a plant and paths never used in design or training
+    (:func:`spherectl.tuning.families.transfer_sets`), shipped gains; one row per run."""
+    import numpy as np
+
+    from ..tuning.families import transfer_sets
+    from ..tuning.objective import lost_reference
+    from ..tuning.scenarios import evaluate_sets
+
+    rows = []
+    for name, m in evaluate_sets(preset, [{}], transfer_sets()).items():
+        rows.append({"preset": preset, "run": name[len("transfer-"):], "ok": bool(m["ok"][0, 0]),
+                     "rms_deg": float(np.degrees(m["e_rms_total"][0, 0])),
+                     "max_deg": float(np.degrees(m["e_max_total"][0, 0])), "lost": bool(lost_reference(m)[0, 0])})
+    return rows
+
+
 def shares_task(preset):
     """The fuzzy part's share of the needed torque on the clean held-out runs (:func:`spherectl.tuning.shares_table`)."""
     from ..tuning.compare import shares_table

@@ -389,8 +389,10 @@ def _fis(args, parser):
     if args.action == "plot":
         fig = fuzzy.plot_surface(fis, kind="3d")
         fig = fig if hasattr(fig, "savefig") else fig.figure
-        fig.axes[0].set_title("paper FIS (Table 1): control surface tau(e, edot)" if not args.table2 else
-                              "printed Table 2 lookup: tau(e, edot), bilinear between nodes")
+        from .experiments.reproduce_tasks import label_fis_surface
+
+        label_fis_surface(fig.axes[0], "paper FIS (Table 1): control surface tau(e, edot)" if not args.table2 else
+                          "printed Table 2 lookup: tau(e, edot), bilinear between nodes")
         fig.savefig(out, dpi=130)
         print(f"wrote {out}")
         return 0

@@ -190,3 +190,22 @@ def test_batched_conditions_give_the_same_numbers_as_solo_runs():
         assert convergence_evidence(a) == convergence_evidence(b)
         if a.response is not None:
             np.testing.assert_allclose(signal(a.response, "q"), signal(b.response, "q"), rtol=0, atol=1e-15)
+
+
+def test_report_text_helpers_leak_no_markup_and_round_gains():
+    """report.md (issue 25): builder docstrings without reST, gains at 4 digits, sweep rows that agree."""
+    from spherectl.controllers.presets import BUILDERS
+    from spherectl.experiments.reproduce import FIGURE_CAPTIONS, _gain_text, _plain_doc, _sweep_outcome
+
+    for name, builder in BUILDERS.items():
+        text = _plain_doc(builder.__doc__)
+        assert "``" not in text and ":func:" not in text and ":class:" not in text, name
+        if "ERRATA" in (builder.__doc__ or ""):
+            assert "[ERRATA](../docs/errata.md)" in text, name
+    assert _gain_text(52.02890043136) == "52.03" and _gain_text([8.62530961e-05] * 3) == "8.625e-05"
+    assert _gain_text([1.0, 2.5, 3.0]) == "[1, 2.5, 3]" and _gain_text("sign") == "sign" and _gain_text(7) == "7"
+    # a run that finished but ended 111.5 deg off is 'finished' + 'unstable', never 'ok' beside 'unstable'
+    assert _sweep_outcome({"status": "ok", "unstable": True}) == {"simulation": "finished", "outcome": "unstable"}
+    assert _sweep_outcome({"status": "ok", "unstable": False})["outcome"] == "converged"
+    assert _sweep_outcome({"status": "failed: diverged", "unstable": True})["simulation"].startswith("failed")
+    assert all(c.strip().endswith(".") for c in FIGURE_CAPTIONS.values())

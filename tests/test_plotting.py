@@ -104,7 +104,7 @@ def test_smooth_torque_has_no_zoom_unless_asked(resp_pid):
 def test_shaft_path_is_on_the_unit_sphere_and_the_reference_at_the_circle_tilt(resp_pid):
     fig = plot_shaft_path(resp_pid)
     ax = fig.axes[0]
-    assert ax.get_title() == "shaft tip on the unit sphere, reference vs actual"
+    assert fig._suptitle.get_text() == "shaft tip on the unit sphere, reference vs actual"  # figure title (fits)
     assert ax.get_zlabel() and ax.get_xlabel() and ax.get_ylabel()
     lines = {ln.get_label(): np.array(ln.get_data_3d()) for ln in ax.lines}
     ref, act = lines["reference"], lines["actual"]

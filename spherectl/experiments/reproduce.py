@@ -248,6 +248,63 @@ def _plan_line(quick, run_tuned, actuator, jobs, realistic=False):
     return f"running {what}; {engine}"
 
 
+#: Caption of each figure ``reproduce`` writes (report.md lists them in this order).
+FIGURE_CAPTIONS = {
+    "fig1_proposed_nominal": "Fig. 1: `proposed` on the nominal plant, 20 deg circle: desired vs actual angles, "
+                             "tracking error and torque per axis.",
+    "fig2_smc_uncertain_noise": "Fig. 2: `smc` with plant inertias +30 % and 40 % noise torque.",
+    "fig3_proposed_uncertain_noise": "Fig. 3: `proposed` with plant inertias +30 % and 40 % noise torque.",
+    "shaft_path": "The shaft tip on the sphere (3-D) for Fig. 1's run: reference circle and the path from the "
+                  "start marker.",
+    "compare_rms": "RMS tracking error (deg) of every preset in the four conditions (log scale).",
+    "compare_chatter": "Torque total variation per second (N m/s, chattering) of every preset in the four "
+                       "conditions.",
+    "lambda_sweep_proposed": "Lambda sweep of `proposed` from the surface: convergence time into 0.5 deg against "
+                             "lambda, with the ideal sliding time ln(10)/lambda.",
+    "lambda_sweep_proposed-adaptive": "Lambda sweep of `proposed-adaptive`, with the ideal ln(10)/lambda.",
+    "lambda_sweep_smc-bl": "Lambda sweep of `smc-bl`, with the ideal ln(10)/lambda.",
+    "fis_surface": "Control surface of the paper's FIS (Table 1) on its normalised universes.",
+    "torque_capability": "Torque capability radius (N m) of the default PM layout over shaft orientations.",
+    "actuator_limits": "Tracking with the coil-current limit i_max: RMS error against the limit.",
+}
+ACTUATOR_FIGURES = ("torque_capability", "actuator_limits")
+
+
+def _gain_text(v):
+    """A gain for the report: 4 significant digits (per entry of a list or array)."""
+    if isinstance(v, (list, tuple, np.ndarray)):
+        vals = np.asarray(v, dtype=object).ravel().tolist()
+        if len(vals) and all(x == vals[0] for x in vals):
+            return _gain_text(vals[0])
+        return "[" + ", ".join(_gain_text(x) for x in vals) + "]"
+    if isinstance(v, (bool, np.bool_, str)) or v is None:
+        return str(v)
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.4g}"
+    return str(v)
+
+
+def _plain_doc(doc):
+    """A builder's docstring as report text: its first paragraph, reST roles and literals as Markdown code."""
+    import re
+
+    text = (doc or "").strip().split("\n\n")[0]
+    text = re.sub(r":\w+:`~?([^`]+)`", lambda m: "`" + m.group(1).split(".")[-1] + "`", text)  # :func:`~a.b` -> `b`
+    text = text.replace("``", "`")
+    # ERRATA: the documentation page of the paper's misprints (results/ beside docs/ in a source checkout)
+    text = re.sub(r"\bERRATA\b", "[ERRATA](../docs/errata.md)", text)
+    return " ".join(text.split())
+
+
+def _sweep_outcome(m):
+    """``simulation`` (finished / failed) and ``outcome`` (converged / unstable) of a lambda-sweep row."""
+    finished = m.get("status") == "ok"
+    return {"simulation": "finished" if finished else str(m.get("status", "failed")),
+            "outcome": "unstable" if (m.get("unstable") or not finished) else "converged"}
+
+
 def _tuned_section(table, markdown):
     """Report section of the tuned comparison (:func:`spherectl.tuning.compare`)."""
     from ..data import load_tuned_gains
@@ -276,15 +333,15 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
              f"metrics over t >= {t0:g} s; sampled-data loop at 1 kHz (plant: ZOH + RK4).\n")
     s.append("- Uncertainty: plant inertias 30 % above the controllers' nominal model. Noise: band-limited white "
              "noise torque, sample time 10 ms, variance 40 % of the mean-square ideal input torque per axis, seed 1.\n")
-    s.append("- Gains (presets, SI): " + "; ".join(
-        f"`{k}`: " + ", ".join(f"{g}={v}" for g, v in vals.items() if v is not None and g != "fis")
+    s.append("- Gains (presets, SI, 4 significant digits): " + "; ".join(
+        f"`{k}`: " + ", ".join(f"{g}={_gain_text(v)}" for g, v in vals.items() if v is not None and g != "fis")
         for k, vals in DEFAULT_GAINS.items()) + ".\n")
     from ..controllers.fuzzy_scaling import reference_torque_bound
     from ..controllers.presets import BUILDERS
 
     for k in FUZZY_PRESETS:
         g = DEFAULT_GAINS[k]
-        doc = " ".join((BUILDERS[k].__doc__ or "").split())
+        doc = _plain_doc(BUILDERS[k].__doc__)
         s.append(f"- `{k}`: {doc} FIS scaled from the design envelope (`fuzzy_scaling`): e_max = {g['e_max']:g} rad, "
                  f"edot_max = lam e_max = {g['lam'] * g['e_max']:g} rad/s, output edge tau_max = {g['tau_margin']:g} x "
                  f"the circle's peak nominal torque = {reference_torque_bound(margin=g['tau_margin'])[0]:.3g} N m.\n")
@@ -328,11 +385,15 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     for ctrl, res in lam_results.items():
         s.append(f"\n## Lambda sweep ({ctrl}, starting on the surface: 5 deg error, velocity error -lambda e0, "
                  "nominal plant)\n\n")
-        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics} for r in res],
-                           ["lambda", "status", "unstable", "t_conv", "t_ideal", "final_e_deg"],
+        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics, **_sweep_outcome(r.metrics)}
+                            for r in res],
+                           ["lambda", "simulation", "outcome", "t_conv", "t_ideal", "final_e_deg"],
                            {"t_conv": "{:.4g}", "t_ideal": "{:.4g}", "final_e_deg": "{:.4g}"}))
     s.append("\nt_ideal = ln(10)/lambda: the ideal sliding motion e0 exp(-lambda t) from 5 deg into 0.5 deg. "
-             "`unstable` counts a run that diverged, ended above its initial error or never entered the band.\n")
+             "`simulation`: whether the simulation ran to its end (*finished*) or stopped on a numerical failure. "
+             "`outcome`: *converged* (entered the 0.5 deg band and stayed below its initial error) or *unstable* "
+             "(diverged, ended above its initial error or never entered the band; `final_e_deg` then says how "
+             "far off it ended).\n")
     s.append("\n### What limits lambda\n\n")
     from ..controllers.fuzzy_scaling import reference_torque_bound
 
@@ -395,8 +456,7 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
                  "circle's radius: *yes* below 10 % of it, *poor* below the radius, *lost* above it.\n\n")
         s.append(_md_table(act_rows, ["controller", "i_max", "status", "tracking", "rms_e_deg", "max_tau"],
                            {"rms_e_deg": "{:.4g}", "max_tau": "{:.3g}"}))
-    s.append("\n## Figures\n\n" + "".join(f"- ![{n}]({n}.png)\n" for n in (
-        "fig1_proposed_nominal", "fig2_smc_uncertain_noise", "fig3_proposed_uncertain_noise", "shaft_path",
-        "compare_rms", "compare_chatter", "lambda_sweep_proposed", "lambda_sweep_proposed-adaptive",
-        "lambda_sweep_smc-bl", "fis_surface", "torque_capability", "actuator_limits")))
+    figs = [(n, c) for n, c in FIGURE_CAPTIONS.items() if cap is not None or n not in ACTUATOR_FIGURES]
+    s.append("\n## Figures\n\n" + "".join(f"**{n}** ([png]({n}.png), [svg]({n}.svg)): {c}\n\n![{c}]({n}.png)\n\n"
+                                            for n, c in figs))
     return "".join(s)

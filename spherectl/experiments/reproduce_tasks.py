@@ -206,6 +206,15 @@ def margins_task(controller, orientations):
     return preset_margins(controller, orientations)
 
 
+def label_fis_surface(ax, title):
+    """Axis labels of the paper FIS's surface: normalised universes, and how they map to SI units."""
+    ax.set_xlabel("e, normalised (FIS universe; x 1/k_e -> rad)", fontsize=8)
+    ax.set_ylabel("edot, normalised (x 1/k_d -> rad/s)", fontsize=8)
+    if hasattr(ax, "set_zlabel"):
+        ax.set_zlabel("tau, FIS output (x k_u -> N m)", fontsize=8)
+    ax.set_title(title + "\naxes normalised: the controller scales them (fuzzy_scaling: k_e, k_d, k_u)", fontsize=9)
+
+
 def fis_task(out):
     """The paper FIS's control surface figure and the Table 2 discrepancy."""
     from ..fuzzy import paper_fis, plot_surface, table2_discrepancy
@@ -214,7 +223,7 @@ def fis_task(out):
     fis = paper_fis()
     fig = plot_surface(fis, kind="3d")
     fig = fig if hasattr(fig, "savefig") else fig.figure
-    fig.axes[0].set_title("paper FIS (Table 1): control surface tau(e, edot), exact centroid")
+    label_fis_surface(fig.axes[0], "paper FIS (Table 1): control surface tau(e, edot), exact centroid")
     return {"files": save_figure(fig, str(Path(out) / "fis_surface")), "discrepancy": table2_discrepancy(fis)}
 
 

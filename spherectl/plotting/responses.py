@@ -219,9 +219,10 @@ def plot_shaft_path(resp, *, title=None, ax=None, figsize=(6.5, 6), elev=30, azi
     """
     from matplotlib.figure import Figure
 
-    if ax is None:
-        fig = Figure(figsize=figsize, layout="constrained")
-        ax = fig.add_subplot(projection="3d")
+    own = ax is None
+    if own:
+        fig = Figure(figsize=figsize)
+        ax = fig.add_axes((0.02, 0.02, 0.9, 0.84), projection="3d", computed_zorder=False)
     else:
         if getattr(ax, "name", None) != "3d":
             raise ValueError("ax must be a 3-D Axes (projection='3d')")
@@ -236,23 +237,33 @@ def plot_shaft_path(resp, *, title=None, ax=None, figsize=(6.5, 6), elev=30, azi
         _sphere(ax, cap=cap)
     ax.plot(*dd.T, color="k", ls="--", lw=1.6, label="reference")
     ax.plot(*da.T, color="C0", lw=1.0, alpha=0.85, label="actual")
-    ax.scatter(*da[0], color="C2", s=25, depthshade=False, label="start")
-    ax.scatter(*da[-1], color="C3", s=25, depthshade=False, label="end")
+    # markers last and on top (computed_zorder=False), ringed so they show on the lines they sit on
+    ax.scatter(*da[0], color="C2", s=60, marker="o", edgecolors="k", linewidths=0.8, depthshade=False, zorder=10,
+               label="start")
+    ax.scatter(*da[-1], color="C3", s=45, marker="s", edgecolors="k", linewidths=0.8, depthshade=False, zorder=10,
+               label="end")
     r = 1.0 if cap >= np.pi / 2 else np.sin(cap)
     z0 = -1.0 if cap >= np.pi else (np.cos(cap) if cap < np.pi / 2 else 0.0)
     ax.plot([0, 0], [0, 0], [z0, 1.08], color="0.4", lw=0.8)
     ax.text(0, 0, 1.1, "stator z", fontsize=8, color="0.3")
     ax.set_xlabel("x, stator")
     ax.set_ylabel("y, stator")
-    ax.set_zlabel("z, stator (shaft at rest)")
+    ax.set_zlabel("z, stator (shaft at rest)", labelpad=6)
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_zlim(z0, 1.0)
-    ax.set_box_aspect((2 * r, 2 * r, max(1.0 - z0, 0.5 * r)))
+    ax.set_box_aspect((2 * r, 2 * r, max(1.0 - z0, 0.5 * r)), zoom=0.85)  # room for the z label
     from matplotlib.ticker import MaxNLocator
 
     ax.zaxis.set_major_locator(MaxNLocator(3))
     ax.view_init(elev=elev, azim=azim)
     ax.legend(loc="upper left", fontsize=8)
-    ax.set_title(title or "shaft tip on the unit sphere, reference vs actual")
+    text = title or "shaft tip on the unit sphere, reference vs actual"
+    if own:  # a figure title, wrapped to the figure's width (a 3-D axes title is clipped at both ends)
+        import textwrap
+
+        width = max(30, int(fig.get_figwidth() * 72 / 7.5))  # characters per line at 10 pt
+        fig.suptitle("\n".join(textwrap.wrap(text, width)), fontsize=10, y=0.985, va="top")
+    else:
+        ax.set_title(text)
     return fig

@@ -72,7 +72,15 @@ def plot_lambda_sweep(results, *, band_deg=0.5, title=None, max_points=DEFAULT_M
     a.grid(alpha=0.3)
     tc = np.array(tc, float)
     fin = np.isfinite(tc)
-    b.semilogx(np.array(lams)[fin], tc[fin], "o-")
+    b.semilogx(np.array(lams)[fin], tc[fin], "o-", label="measured")
+    if lams:  # the ideal sliding motion e0 exp(-lambda t): ln(e0 / band) / lambda (ln(10)/lambda from 5 deg)
+        sc0 = results[0].scenario
+        e0 = max(abs(v) for v in sc0.initial_offset_deg) if any(sc0.initial_offset_deg) else 10 * band_deg
+        grid = np.geomspace(min(lams), max(lams), 200)
+        ratio = e0 / band_deg
+        name = "ln(10)" if np.isclose(ratio, 10.0) else f"ln({ratio:g})"
+        b.semilogx(grid, np.log(ratio) / grid, "k--", lw=1.0, label=f"ideal {name}/lambda")
+        b.legend(fontsize=8)
     for lam in np.array(lams)[~fin]:
         b.axvline(lam, color="C3", ls="--", lw=0.8)
     b.set_xlabel("lambda (1/s)")

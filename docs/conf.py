@@ -8,9 +8,12 @@ Build (from the repository root)::
 The API pages are generated at build time from each public subpackage's
 ``__all__`` (so a function exported by a subpackage is documented without
 editing this folder), and the notebooks are copied in from ``notebooks/``.
-Notebooks are committed without outputs; by default they are rendered as
-they are (code and text). ``SPHERECTL_DOCS_EXECUTE=1`` executes them during
-the build (slower: about a minute per notebook on a busy 2-core machine).
+Notebooks are committed without outputs and executed at build time through
+myst-nb's cache (``docs/.jupyter_cache``, jupyter-cache): the first build runs
+each notebook once (about 1.5 min on a quiet 2-core machine), later builds
+reuse the stored outputs until a notebook changes, so the pages show their
+figures. ``SPHERECTL_DOCS_EXECUTE=0`` renders them without outputs (fast, no
+figures); ``SPHERECTL_DOCS_EXECUTE=1`` re-executes every notebook.
 """
 from __future__ import annotations
 
@@ -78,7 +81,8 @@ if os.environ.get("SPHERECTL_DOCS_OFFLINE", "1") == "1":
     intersphinx_mapping = {}
 
 # --- notebooks (myst-nb) ----------------------------------------------------------------
-nb_execution_mode = "force" if os.environ.get("SPHERECTL_DOCS_EXECUTE") == "1" else "off"
+nb_execution_mode = {"0": "off", "1": "force"}.get(os.environ.get("SPHERECTL_DOCS_EXECUTE", ""), "cache")
+nb_execution_cache_path = str(Path(__file__).resolve().parent / ".jupyter_cache")
 nb_execution_timeout = 300
 nb_execution_in_temp = True
 nb_execution_raise_on_error = True

@@ -474,3 +474,19 @@ def test_time_to_band_of_an_exponential_and_edge_cases():
     bounce = np.exp(-3 * t)[:, None]
     bounce[1500] = 1.0  # leaves the band once more at t = 1.5
     assert time_to_band(t, bounce, 0.05) == pytest.approx(1.501, abs=1e-9)  # first sample after the exit
+
+
+@pytest.mark.parametrize("zeta", [0.3, 0.7, 1.2])
+def test_step_metrics_agree_with_control_step_info_to_one_sample(zeta):
+    """Peer check: python-control's step_info (sample resolution, no interpolation) on the same response."""
+    import control
+
+    sys = control.tf([4.0], [1.0, 4.0 * zeta, 4.0])
+    t = np.linspace(0, 12, 2401)
+    dt = t[1] - t[0]
+    _, y = control.step_response(sys, t)
+    info = control.step_info(y, T=t, yfinal=1.0)
+    m = step_metrics(t, y[:, None], target=1.0)
+    assert m.overshoot[0] == pytest.approx(info["Overshoot"], abs=1e-9)
+    assert abs(m.settling_time[0] - info["SettlingTime"]) <= dt
+    assert abs(m.rise_time[0] - info["RiseTime"]) <= 2 * dt

@@ -306,3 +306,19 @@ def test_reproduce_prints_what_it_does_first(tmp_path, capsys, monkeypatch):
     import json
 
     assert json.loads(capsys.readouterr().out)["claims"] == [{"claim": 1, "verdict": "supported"}]
+
+
+def test_reproduce_plan_line_announces_compilation_on_an_empty_cache(tmp_path, monkeypatch):
+    from spherectl import _backend
+    import importlib
+
+    rep = importlib.import_module("spherectl.experiments.reproduce")
+
+    monkeypatch.setenv("SPHERECTL_CACHE_DIR", str(tmp_path / "empty"))
+    monkeypatch.setattr(_backend, "use_numba", lambda: True)
+    line = rep._plan_line(False, True, True, "auto", False)
+    assert "tuned comparison" in line and "compiling the loop steps (first run only" in line
+    (tmp_path / "empty" / "spherectl_loop_0.py").write_text("")
+    assert "reusing the 1 compiled loop steps" in rep._plan_line(False, True, True, "auto", False)
+    monkeypatch.setattr(_backend, "use_numba", lambda: False)
+    assert "engine: NumPy" in rep._plan_line(True, False, True, 1, False)

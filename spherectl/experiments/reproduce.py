@@ -242,7 +242,7 @@ def _plan_line(quick, run_tuned, actuator, jobs, realistic=False):
              "FIS"] + (["coil-current limits"] if actuator else []) + (["tuned comparison"] if run_tuned else []) + (["realistic sensing and drive"] if realistic else [])
     what = ("quick smoke run (1 s horizons): " if quick else "") + ", ".join(parts)
     if use_numba():
-        engine = "engine: compiled loop step (numba); compiling the loop steps (first run only, then cached)"
+        engine = "engine: compiled loop step (numba); " + _compile_note()
     else:
         engine = "engine: NumPy (install the 'fast' extra for the compiled loop step)"
     return f"running {what}; {engine}"
@@ -303,6 +303,25 @@ def _sweep_outcome(m):
     finished = m.get("status") == "ok"
     return {"simulation": "finished" if finished else str(m.get("status", "failed")),
             "outcome": "unstable" if (m.get("unstable") or not finished) else "converged"}
+
+
+def _compile_note():
+    """Whether this run compiles its loop steps (an empty step cache: the first run on a machine) or reuses them."""
+    import glob
+    import os
+
+    try:
+        from ..sim.compiled.codegen import cache_dir
+
+        d = cache_dir()
+        cached = glob.glob(os.path.join(d, "spherectl_loop_*.py"))
+    except (ImportError, OSError):
+        d, cached = None, []
+    if not cached:
+        return ("compiling the loop steps (first run only: about a minute, then cached"
+                + (f" in {d}" if d else "") + ")")
+    return (f"reusing the {len(cached)} compiled loop steps cached in {d} (a loop structure not among them: "
+            "compiling the loop steps (first run only))")
 
 
 def _tuned_section(table, markdown):

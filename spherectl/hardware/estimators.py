@@ -2,9 +2,9 @@
 
 Each is a sampled block with input ``q_meas[0..2]`` and output
 ``qdot_est[0..2]``, written as per-axis *laws* in the declared kernel shape
-(``law_output`` / ``law_update``, arguments bound by name to the input port,
-the state ports and the fields; see ``/work/coord/DECLARATIONS.md``), so that
-the NumPy kernel, the compiled twin and generated C share one formula.
+(declared kernels: ``param``/``port`` fields and ports, ``law_output`` /
+``law_update`` bound by name to them, :mod:`spherectl.blocks`), so that the
+NumPy evaluation, the generated numba twin and generated C share one formula.
 Every estimator starts on the reference (``start_signals``), as the plant
 does; a run that starts the plant off the reference should give the
 estimator's initial state too (``x0={"motor": ..., "estimator": ...}``).
@@ -49,80 +49,31 @@ estimator's initial state too (``x0={"motor": ..., "estimator": ...}``).
 from __future__ import annotations
 
 import dataclasses
-import functools
-import inspect
 import math
-from typing import Any
 
 import numpy as np
 
 from .._validation import as_vec3, check_dt, check_positive
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param, port
 
 __all__ = ["DifferenceKernel", "LevantKernel", "KalmanKernel", "velocity_estimator", "kalman_gain",
-           "ESTIMATORS", "LawKernel", "law_arguments"]
+           "ESTIMATORS"]
 
 #: Estimator kinds of :func:`velocity_estimator`.
 ESTIMATORS = ("difference", "levant", "kalman")
 
 
-@functools.lru_cache(maxsize=None)
-def law_arguments(fn):
-    """Argument names of a law function, in order."""
-    return tuple(inspect.signature(fn).parameters)
-
-
-class LawKernel(Kernel):
-    """A kernel whose per-axis math is ``law_output`` / ``law_update`` (ports of width 3).
-
-    ``inputs_`` and ``states_`` name the ports (each 3 wide), in order; the law
-    arguments are bound by name to them and to the kernel's fields, so the
-    NumPy evaluation below and the compiled twin read one formula.
-    """
-
-    inputs_: tuple = ()
-    states_: tuple = ()
-    feedthrough = True
-
-    @property
-    def nstates(self):
-        return 3 * len(self.states_)
-
-    def _bind(self, fn, x, u):
-        env = {}
-        u = np.asarray(u, dtype=float)
-        x = np.asarray(x, dtype=float)
-        for j, nm in enumerate(self.inputs_):
-            env[nm] = u[..., 3 * j:3 * j + 3]
-        for j, nm in enumerate(self.states_):
-            env[nm] = x[..., 3 * j:3 * j + 3]
-        args = []
-        for nm in law_arguments(fn):
-            args.append(env[nm] if nm in env else getattr(self, nm))
-        return args
-
-    def output(self, t, x, u):
-        y = self.law_output(*self._bind(self.law_output, x, u))
-        shape = np.broadcast_shapes(np.shape(u)[:-1], np.shape(x)[:-1])
-        return np.broadcast_to(np.asarray(y, float), shape + (3,)) + 0.0
-
-    def update(self, t, x, u):
-        out = self.law_update(*self._bind(self.law_update, x, u))
-        out = out if isinstance(out, tuple) else (out,)
-        shape = np.broadcast_shapes(np.shape(u)[:-1], np.shape(x)[:-1])
-        return np.concatenate([np.broadcast_to(np.asarray(o, float), shape + (3,)) for o in out], -1)
-
-
 @dataclasses.dataclass(frozen=True)
-class DifferenceKernel(LawKernel):
+class DifferenceKernel(Kernel):
     """Backward difference + first-order low-pass (per axis ``tau_f``), see the module notes."""
 
-    tau_f: Any
-    dt: float
+    tau_f: np.ndarray = param(axis=True, rule="positive", doc="low-pass time constant (s)")
+    dt: float = param(rule="positive", static=True, doc="sample time (s)")
 
-    inputs_ = ("y",)
-    states_ = ("y_prev", "v_prev")
-    constraints = {"tau_f": "positive"}
+    inputs = (port("y"),)
+    outputs = (port("v"),)
+    states = (port("y_prev"), port("v_prev"))
+    feedthrough = True
     start_signals = ("qd", "qd_dot")
 
     def start_state(self, values):
@@ -141,17 +92,16 @@ class DifferenceKernel(LawKernel):
 
 
 @dataclasses.dataclass(frozen=True)
-class LevantKernel(LawKernel):
+class LevantKernel(Kernel):
     """Levant's second-order robust exact differentiator, sampled (Livne-Levant), see the module notes."""
 
-    L: Any
-    dt: float
+    L: np.ndarray = param(axis=True, rule="positive", doc="Lipschitz gain, a bound on the third derivative of y (rad/s^3)")
+    dt: float = param(rule="positive", static=True, doc="sample time (s)")
 
-    inputs_ = ("y",)
-    states_ = ("z0", "z1", "z2")
+    inputs = (port("y"),)
+    outputs = (port("v"),)
+    states = (port("z0"), port("z1"), port("z2"))
     feedthrough = False
-    discontinuous = False  # sampled only; the factory refuses dt = 0
-    constraints = {"L": "positive"}
     start_signals = ("qd", "qd_dot", "qd_ddot")
 
     @staticmethod
@@ -169,16 +119,17 @@ class LevantKernel(LawKernel):
 
 
 @dataclasses.dataclass(frozen=True)
-class KalmanKernel(LawKernel):
+class KalmanKernel(Kernel):
     """Steady-state Kalman filter (constant-velocity rigid body per axis), gains ``k1``, ``k2``."""
 
-    k1: Any
-    k2: Any
-    dt: float
+    k1: np.ndarray = param(axis=True, rule="nonnegative", doc="position gain of the innovation")
+    k2: np.ndarray = param(axis=True, rule="nonnegative", doc="velocity gain of the innovation (1/s)")
+    dt: float = param(rule="positive", static=True, doc="sample time (s)")
 
-    inputs_ = ("y",)
-    states_ = ("qp", "vp")
-    constraints = {"k1": "nonnegative", "k2": "nonnegative"}
+    inputs = (port("y"),)
+    outputs = (port("v"),)
+    states = (port("qp"), port("vp"))
+    feedthrough = True
     start_signals = ("qd", "qd_dot")
 
     @staticmethod
@@ -292,5 +243,5 @@ def velocity_estimator(kind="kalman", *, dt, tau_f=0.002, L=2e4, accel_noise=3.0
         kern = KalmanKernel(k1=k1, k2=k2, dt=dt)
     else:
         raise ValueError(f"kind must be one of {ESTIMATORS}, got {kind!r}")
-    states = [f"{s}[{i}]" for s in kern.states_ for i in range(3)]
+    states = [f"{p.name}[{i}]" for p in kern.states for i in range(3)]
     return make_block(kern, inputs=[inputs], outputs=[outputs], states=states, name=name, dt=dt)

@@ -1,10 +1,7 @@
 """Twins of the hardware blocks (issue 21): sensor, velocity estimators, transport delay, coil drive.
 
-* Estimators: the per-axis laws of :mod:`spherectl.hardware.estimators`
-  (``law_output`` / ``law_update``) compiled as they are (``numba.njit`` of the
-  same functions) and called once per axis: one formula for NumPy and numba.
-  When the declared-kernel machinery (issue 22) lands, these three twins are
-  generated from the same laws instead.
+* Estimators: declared law kernels (:mod:`spherectl.hardware.estimators`); their
+  twins are generated from the laws (:func:`spherectl.sim.compiled.registry.law_twin`).
 * Sensor: the counter-based normal of :func:`spherectl.sim.compiled.twins.signals.normal3`
   and the mid-tread quantiser; latency from the state width.
 * Delay: a shift register (the width of the state gives the delay).
@@ -20,16 +17,13 @@ import numpy as np
 
 from ....hardware.delay import DelayKernel
 from ....hardware.drive import CoilDriveKernel
-from ....hardware.estimators import DifferenceKernel, KalmanKernel, LevantKernel
 from ....hardware.sensor import SensorKernel
 from ....signals.disturbance import SAMPLE_EPS
 from ..registry import Param, Twin, register_twin
 from .actuator import _geometry, _profile_reason, allocator_output, torque_matrix_row
 from .signals import normal3
 
-__all__ = ["sensor_output", "sensor_update", "delay_output", "delay_update", "difference_output",
-           "difference_update", "levant_output", "levant_update", "kalman_output", "kalman_update",
-           "drive_output", "drive_update"]
+__all__ = ["sensor_output", "sensor_update", "delay_output", "delay_update", "drive_output", "drive_update"]
 
 
 # ---------------------------------------------------------------- sensor
@@ -99,70 +93,6 @@ def delay_update(t, x, u, xn):
 
 
 register_twin(DelayKernel, Twin(functions=lambda k: (delay_output, delay_update), params=lambda k, n: []))
-
-
-# ---------------------------------------------------------------- estimators (the kernels' own laws)
-
-_diff_out = numba.njit(cache=True)(DifferenceKernel.law_output)
-_diff_upd = numba.njit(cache=True)(DifferenceKernel.law_update)
-_lev_upd = numba.njit(cache=True)(LevantKernel.law_update)
-_kal_out = numba.njit(cache=True)(KalmanKernel.law_output)
-_kal_upd = numba.njit(cache=True)(KalmanKernel.law_update)
-
-
-@numba.njit(cache=True)
-def difference_output(t, x, u, y, tau_f, dt):
-    for i in range(3):
-        y[i] = _diff_out(u[i], x[i], x[3 + i], tau_f[i], dt)
-
-
-@numba.njit(cache=True)
-def difference_update(t, x, u, xn, tau_f, dt):
-    for i in range(3):
-        a, b = _diff_upd(u[i], x[i], x[3 + i], tau_f[i], dt)
-        xn[i] = a
-        xn[3 + i] = b
-    return False
-
-
-@numba.njit(cache=True)
-def levant_output(t, x, u, y, L, dt):
-    for i in range(3):
-        y[i] = x[3 + i]
-
-
-@numba.njit(cache=True)
-def levant_update(t, x, u, xn, L, dt):
-    for i in range(3):
-        a, b, c = _lev_upd(u[i], x[i], x[3 + i], x[6 + i], L[i], dt)
-        xn[i] = a
-        xn[3 + i] = b
-        xn[6 + i] = c
-    return False
-
-
-@numba.njit(cache=True)
-def kalman_output(t, x, u, y, k1, k2, dt):
-    for i in range(3):
-        y[i] = _kal_out(u[i], x[i], x[3 + i], k2[i])
-
-
-@numba.njit(cache=True)
-def kalman_update(t, x, u, xn, k1, k2, dt):
-    for i in range(3):
-        a, b = _kal_upd(u[i], x[i], x[3 + i], k1[i], k2[i], dt)
-        xn[i] = a
-        xn[3 + i] = b
-    return False
-
-
-register_twin(DifferenceKernel, Twin(functions=lambda k: (difference_output, difference_update),
-                                     params=lambda k, n: [Param(k.tau_f, tail=(3,)), Param(float(k.dt))]))
-register_twin(LevantKernel, Twin(functions=lambda k: (levant_output, levant_update),
-                                 params=lambda k, n: [Param(k.L, tail=(3,)), Param(float(k.dt))]))
-register_twin(KalmanKernel, Twin(functions=lambda k: (kalman_output, kalman_update),
-                                 params=lambda k, n: [Param(k.k1, tail=(3,)), Param(k.k2, tail=(3,)),
-                                                      Param(float(k.dt))]))
 
 
 # ---------------------------------------------------------------- coil drive

@@ -118,9 +118,13 @@ def _torque(q0, q1, q2, cur, poles, pol, coils, k_t, phi_max, Rw, K, y):
 
 @numba.njit(cache=True)
 def drive_output(t, x, u, y, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki, i_max, rcond, substeps, on_sub,
-                 dt, Rw, K, iref, eb, v):
+                 dt, Rw, K, iref, eb, v, Kq, qk):
     C = coils.shape[0]
-    _torque(u[6], u[7], u[8], x[0:C], poles, pol, coils, k_t, phi_max, Rw, K, y)
+    _torque(u[6], u[7], u[8], x[0:C], poles, pol, coils, k_t, phi_max, Rw, Kq, y)
+    qk[0] = u[6]
+    qk[1] = u[7]
+    qk[2] = u[8]
+    qk[3] = 1.0  # Kq holds K(q) at qk: the update of the same step reuses it for the back-EMF
     for j in range(C):
         y[3 + j] = x[j]
         y[3 + C + j] = x[2 * C + j]
@@ -129,12 +133,14 @@ def drive_output(t, x, u, y, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki
 
 @numba.njit(cache=True)
 def drive_update(t, x, u, xn, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki, i_max, rcond, substeps, on_sub,
-                 dt, Rw, K, iref, eb, v):
+                 dt, Rw, K, iref, eb, v, Kq, qk):
     C = coils.shape[0]
     allocator_output(t, x, u[0:6], iref, poles, pol, coils, k_t, phi_max, rcond, i_max, Rw, K)
-    # back-EMF e = K(q)^T E_s(q) qdot
+    # back-EMF e = K(q)^T E_s(q) qdot (K(q) from this step's output when it was computed at this q)
     q0, q1, q2 = u[6], u[7], u[8]
-    torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, Rw, K)
+    if not (qk[3] == 1.0 and qk[0] == q0 and qk[1] == q1 and qk[2] == q2):
+        torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, Rw, Kq)
+    K = Kq
     sa, ca = np.sin(q0), np.cos(q0)
     sb, cb = np.sin(q1), np.cos(q1)
     w0 = u[9] + sb * u[11]
@@ -181,7 +187,7 @@ def _drive_params(k, n):
     return (_geometry(k) + [Param(k.R), Param(k.L), Param(k.V_supply), Param(k.Kp), Param(k.Ki), Param(k.i_max),
                             Param(float(k.rcond)), Param(float(k.substeps)), Param(1.0 if k.pi == "substep" else 0.0),
                             Param(float(k.dt)), Param.scratch((3, 3)), Param.scratch((3, C)), Param.scratch((C,)),
-                            Param.scratch((C,)), Param.scratch((C,))])
+                            Param.scratch((C,)), Param.scratch((C,)), Param.scratch((3, C)), Param.scratch((4,))])
 
 
 register_twin(CoilDriveKernel, Twin(functions=lambda k: (drive_output, drive_update), params=_drive_params,

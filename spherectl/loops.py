@@ -208,7 +208,8 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
         commutation.
 
     Each of the four is optional; without them the loop is exactly the ideal
-    one. The plant's ``q``, ``qdot`` stay the true state (tracking metrics on
+    one. Blocks given as ``actuator`` keep reading the true ``q`` (an
+    allocator there commutates on the truth; the drive commutates on ``q_meas``). The plant's ``q``, ``qdot`` stay the true state (tracking metrics on
     ``qd - q``); the controller's ``e``, ``edot`` are then the *measured* errors.
 
     Returns

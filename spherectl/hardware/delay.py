@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 
 from .._validation import check_count, check_dt
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param
 
 __all__ = ["DelayKernel", "transport_delay"]
 
@@ -19,10 +19,8 @@ class DelayKernel(Kernel):
     amplifier was off), so the first ``samples`` outputs are 0.
     """
 
-    samples: int = 1
-    width: int = 3
-
-    unbatchable = ("samples", "width")
+    samples: int = param(structural=True, default=1, doc="delay (samples)")
+    width: int = param(structural=True, default=3, doc="channels")
 
     @property
     def nstates(self):

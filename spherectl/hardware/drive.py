@@ -53,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_count, check_dt, check_positive
-from ..blocks import Kernel, make_block, signal_names
+from ..blocks import Kernel, make_block, param, signal_names
 from ..motor.allocation import DEFAULT_I_MAX, RCOND
 from ..motor.kinematics import E_stator, rotation_matrix
 from ..motor.torque_blocks import AllocatorKernel, TorqueModelKernel
@@ -106,22 +106,19 @@ class CoilDriveKernel(Kernel):
     ``dt`` and ``rcond`` are one value per batch.
     """
 
-    layout: Any
-    R: Any = 4.0
-    L: Any = 2e-3
-    V_supply: Any = 24.0
-    Kp: Any = 4.0
-    Ki: Any = 8000.0
-    i_max: Any = DEFAULT_I_MAX
-    substeps: int = 10
-    pi: str = "substep"
-    dt: float = 1e-3
-    rcond: float = RCOND
+    layout: Any = param(structural=True, doc="ActuatorLayout (poles, coils, profile)")
+    R: float = param(rule="positive", default=4.0, doc="coil resistance (ohm)")
+    L: float = param(rule="positive", default=2e-3, doc="coil inductance (H)")
+    V_supply: float = param(rule="positive", default=24.0, doc="supply voltage (V)")
+    Kp: float = param(rule="nonnegative", default=4.0, doc="PI proportional gain (V/A)")
+    Ki: float = param(rule="nonnegative", default=8000.0, doc="PI integral gain (V/(A s))")
+    i_max: float = param(rule="positive_inf", default=DEFAULT_I_MAX, doc="current limit (A); inf: none")
+    substeps: int = param(structural=True, default=10, doc="R-L substeps per loop step")
+    pi: str = param(structural=True, default="substep", choices=("substep", "loop"), doc="where the PI runs")
+    dt: float = param(rule="positive", static=True, default=1e-3, doc="loop sample time (s)")
+    rcond: float = param(rule="positive", static=True, default=RCOND, doc="allocation singular-value cut-off")
 
     feedthrough = True  # the torque reads the plant's q at the same sample
-    constraints = {"R": "positive", "L": "positive", "V_supply": "positive", "Kp": "nonnegative",
-                   "Ki": "nonnegative", "i_max": "positive_inf"}
-    unbatchable = ("dt", "substeps", "pi", "rcond", "layout")
 
     @property
     def n_coils(self):

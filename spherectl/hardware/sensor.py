@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import as_vec3, check_count, check_dt, check_positive
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, make_block, param
 from ..signals.disturbance import SAMPLE_EPS
 from ..signals.noise import _normal_u64, as_seed
 
@@ -72,14 +72,12 @@ class SensorKernel(Kernel):
     are one value per batch.
     """
 
-    resolution: Any
-    noise: Any
+    resolution: np.ndarray = param(axis=True, rule="nonnegative", doc="quantisation step (rad); 0: none")
+    noise: np.ndarray = param(axis=True, rule="nonnegative", doc="white-noise standard deviation (rad)")
     seed: Any = 0
-    latency: int = 0
-    dt: float = 1e-3
+    latency: int = param(structural=True, default=0, doc="whole samples between reading and output")
+    dt: float = param(rule="positive", static=True, default=1e-3, doc="sample time (s)")
 
-    constraints = {"resolution": "nonnegative", "noise": "nonnegative"}
-    unbatchable = ("dt", "latency")
     start_signals = ("qd",)  # the buffer starts on the reference, as the plant does
 
     @property

@@ -22,7 +22,14 @@ import numpy as np
 import pytest
 
 import spherectl as sc
-from spherectl.codegen import CFLAGS, c_loop, controller_spec, export_c, find_compiler, load_c
+from spherectl.codegen import (
+    CFLAGS,
+    c_loop,
+    controller_spec,
+    export_c,
+    find_compiler,
+    load_c,
+)
 from spherectl.codegen._gen import ControllerC
 from spherectl.motor.params import coefficients
 from spherectl.sim.engine import run_engine
@@ -39,7 +46,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 @pytest.fixture(scope="module")
 def proposed_inputs():
     ctrl = sc.controller("proposed", dt=DT)
-    spec, fl, idx, x0c, _ = controller_spec(ctrl, DT)
+    spec, fl, idx, _, _ = controller_spec(ctrl, DT)
     t = time_grid(fl.loop, 1.0)
     x0 = initial_state(fl.loop)
     res = run_engine(fl, t, x0[None], out_cols=np.arange(fl.ny), record=True)
@@ -120,7 +127,7 @@ def test_loop_c_generated(benchmark, smc_bl):
 
 
 def test_loop_c_hand_written(benchmark, smc_bl):
-    fl, loop, lib, p = smc_bl
+    _, loop, lib, p = smc_bl
     benchmark.group = "loop-c"
     t = time_grid(loop, 10.0)
     x0 = initial_state(loop)

@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 
 import spherectl as sc
-from spherectl.codegen import CodegenError, compile_check, controller_spec, export_c, find_compiler, load_c
+from spherectl.codegen import (
+    CodegenError,
+    compile_check,
+    controller_spec,
+    export_c,
+    find_compiler,
+    load_c,
+)
 from spherectl.codegen._gen import ControllerC
 from spherectl.controllers.presets import PRESETS
 from spherectl.sim.engine import run_engine

@@ -20,8 +20,8 @@ needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler on 
 
 @dataclasses.dataclass(frozen=True)
 class DemoKernel(Kernel):
-    k1: np.ndarray = param(axis=True, rule="positive", default=1.5)
-    k2: np.ndarray = param(axis=True, rule="positive", default=3.0)
+    k1: np.ndarray = param(axis=True, rule="positive", default=1.5)  # noqa: RUF009 (param() is a field)
+    k2: np.ndarray = param(axis=True, rule="positive", default=3.0)  # noqa: RUF009
     lim: float = param(rule="positive", default=0.7)
     dt: float = param(rule="dt", static=True, default=1e-3)
 
@@ -50,7 +50,7 @@ def _build(tmp_path, src, fo, fu, params, axis):
     c.write_text(source_text("codegen/_prelude.h") + src + wrap)
     so = tmp_path / "law.so"
     r = subprocess.run([find_compiler(), *CFLAGS, "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared",
-                        str(c), "-o", str(so), "-lm"], capture_output=True, text=True)
+                        str(c), "-o", str(so), "-lm"], capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stderr
     return ctypes.CDLL(str(so))
 

@@ -39,8 +39,19 @@ import numpy as np
 
 from ._gen import CodegenError, ControllerC, LoopC
 
-__all__ = ["export_c", "load_c", "CController", "CLoop", "c_loop", "firmware_report", "find_compiler",
-           "CompilerNotFound", "CodegenError", "CFLAGS", "float_error"]
+__all__ = [
+    "CFLAGS",
+    "CController",
+    "CLoop",
+    "CodegenError",
+    "CompilerNotFound",
+    "c_loop",
+    "export_c",
+    "find_compiler",
+    "firmware_report",
+    "float_error",
+    "load_c",
+]
 
 #: Flags of every build: strict C99, no contraction into FMA (the results must equal NumPy's to rounding).
 CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math")
@@ -306,7 +317,7 @@ double sc_glue_time(const {name}_params *p, {name}_state *s, const double *Y, do
 def _build(srcs, out, extra=()):
     cc = _compiler()
     cmd = [cc, *CFLAGS, "-fPIC", "-shared", "-o", out, *srcs, *extra, "-lm"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if r.returncode:
         raise CodegenError(f"C build failed ({' '.join(cmd)}):\n{r.stderr[-4000:]}")
     return out
@@ -318,7 +329,7 @@ def compile_check(c_file, include_dir=None):
     cc = _compiler()
     obj = os.path.splitext(c_file)[0] + ".o"
     cmd = [cc, *CFLAGS, *_WARN, "-c", c_file, "-o", obj] + ([f"-I{include_dir}"] if include_dir else [])
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if r.returncode:
         raise CodegenError(f"{' '.join(cmd)} failed:\n{r.stderr[-4000:]}")
     return obj
@@ -328,9 +339,10 @@ def _header_info(out_dir, name):
     path = os.path.join(out_dir, f"{name}.h")
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no exported controller {name!r} in {out_dir} (export_c writes it)")
-    text = open(path, encoding="utf-8").read()
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
     P = name.upper()
-    get = lambda k: int(re.search(rf"#define {P}_{k} (\d+)", text).group(1))  # noqa: E731
+    get = lambda k: int(re.search(rf"#define {P}_{k} (\d+)", text).group(1))
     real = re.search(rf"typedef (double|float) {name}_real;", text).group(1)
     m = re.search(rf"#define {P}_WORK_BYTES (\d+)", text)
     work = int(m.group(1)) if m else 0
@@ -452,7 +464,8 @@ def load_c(out_dir, name=None):
     name = _check_name(name) if name is not None else _find_name(out_dir)
     info = _header_info(out_dir, name)
     src = os.path.join(out_dir, f"{name}.c")
-    text = open(src, "rb").read() + _GLUE.encode()
+    with open(src, "rb") as f:
+        text = f.read() + _GLUE.encode()
     key = hashlib.sha1(text).hexdigest()[:16]
     d = _build_dir(out_dir, key)
     glue = os.path.join(d, "glue.c")
@@ -592,7 +605,7 @@ def _math_calls(obj_path):
     nm = shutil.which("nm")
     if nm is None:
         return None
-    r = subprocess.run([nm, "-u", obj_path], capture_output=True, text=True)
+    r = subprocess.run([nm, "-u", obj_path], capture_output=True, text=True, check=False)
     libm = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "exp", "log", "pow",
             "sqrt", "floor", "ceil", "fabs", "fmod", "hypot", "exp2", "log2", "log10", "expm1", "log1p", "cbrt",
             "sincos"}  # gcc fuses sin(a), cos(a) of one angle into sincos
@@ -641,7 +654,7 @@ def _instructions(out_dir, name, Y):
         f.write(_DRIVER.format(name=name, NP=name.upper()))
     exe = os.path.join(d, "driver")
     r = subprocess.run([cc, *CFLAGS, f"-I{out_dir}", drv, os.path.join(out_dir, f"{name}.c"), "-o", exe, "-lm"],
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, check=False)
     if r.returncode:
         raise CodegenError(f"driver build failed:\n{r.stderr[-2000:]}")
     data = os.path.join(d, "y.bin")
@@ -651,7 +664,7 @@ def _instructions(out_dir, name, Y):
     def count(*extra):
         out = os.path.join(d, "cg.out")
         r = subprocess.run([vg, "--tool=callgrind", f"--callgrind-out-file={out}", exe, data, *extra],
-                           capture_output=True, text=True)
+                           capture_output=True, text=True, check=False)
         m = re.search(r"refs:\s+([\d,]+)", r.stderr)
         return int(m.group(1).replace(",", "")) if m and r.returncode == 0 else None
 

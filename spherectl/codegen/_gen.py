@@ -327,7 +327,7 @@ class ControllerC:
         for nm, a in self.scratch_members():
             L.append(f"    {a.decl(nm).replace('sc_real', N + '_real')}  /* {a.shape_note()}work buffer */")
         L += [f"}} {N}_state;", "",
-              f"/* Fill p with the exported gains and s with the initial state. */",
+              "/* Fill p with the exported gains and s with the initial state. */",
               f"void {N}_init({N}_params *p, {N}_state *s);",
               f"/* One sample: read y[{P}_NY], write u[{P}_NU], advance the states. */",
               f"void {N}_step(const {N}_params *p, {N}_state *s, const double y[], double u[]);", "",
@@ -438,7 +438,7 @@ class LoopC:
                 if a.kind == "scratch":
                     L.append(f"        {_ELEM[a.letter].replace('sc_real', 'double')} q{bl.b}_{a.name}[{max(a.size, 1)}];")
                     L.append(f"        memset(q{bl.b}_{a.name}, 0, sizeof q{bl.b}_{a.name});")
-        L += [f"        memset(Y, 0, sizeof Y);",
+        L += ["        memset(Y, 0, sizeof Y);",
               f"        for (i = 0; i < {NX}; i++) xr[i] = x[r * {NX} + i];",
               "        for (j = 0; j < nb; j++) {", "            double t = tb[j];",
               "            if (rx)",

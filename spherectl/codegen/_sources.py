@@ -19,7 +19,7 @@ _MAM = "fuzzy/_mamdani.c"
 
 _T = "spherectl.sim.compiled.twins."
 #: twin function reference -> (C function, source files in dependency order)
-C_FUNCTIONS = {}
+C_FUNCTIONS: dict[str, tuple[str, tuple[str, ...]]] = {}
 
 
 def _add(module, files, *names):
@@ -36,7 +36,7 @@ _add("adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output
 _add("signals", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
 
-_TEXT = {}
+_TEXT: dict[str, str] = {}
 
 
 def source_text(rel):

@@ -23,13 +23,11 @@ from __future__ import annotations
 
 import ast
 import hashlib
-import inspect
 import re
-import textwrap
 
 import numpy as np
 
-__all__ = ["law_c", "LawError", "law_functions", "ALLOWED_CALLS"]
+__all__ = ["ALLOWED_CALLS", "LawError", "law_c", "law_functions"]
 
 
 class LawError(ValueError):

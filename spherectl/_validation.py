@@ -321,3 +321,23 @@ def check_field(value, name, rule):
         first = arr[bad].flat[0]
         raise ValueError(f"{name} must be {what}, got {first!r}")
     return arr
+
+
+def check_flag(value, name):
+    """Return a yes/no argument as a ``bool``; only ``True``/``False`` (or NumPy bools) are accepted.
+
+    A string such as ``"no"`` is truthy in Python, so taking ``bool(value)``
+    would silently turn it into ``True``.
+
+    Examples
+    --------
+    >>> check_flag(False, "keep")
+    False
+    >>> check_flag("no", "disturbance")
+    Traceback (most recent call last):
+    ...
+    TypeError: disturbance must be True or False, got 'no'
+    """
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)

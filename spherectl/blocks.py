@@ -280,6 +280,9 @@ def make_block(kernel, *, inputs, outputs, states=None, name, dt=0):
         for s in names:
             s = check_name(s, "signal name")
             out.extend([s] if "[" in s else signal_names(s))
+        dup = sorted({s for s in out if out.count(s) > 1})
+        if dup:  # python-control would merge repeated labels into one port, and the kernel would see too few
+            raise ValueError(f"block {name!r}: signal names must be distinct, {list(names)} repeats {dup}")
         return out
 
     return KernelSystem(kernel, inputs=expand(inputs), outputs=expand(outputs), states=states,

@@ -11,14 +11,43 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from ._validation import check_dt
+from ._validation import check_dt, check_name
 from .controllers import Controller, torque_saturation
 
-__all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop"]
+__all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop", "sample_time"]
+
+
+def _unspecified(dt):
+    """python-control's ``dt=True`` ("discrete, period unspecified"), told apart from ``dt == 1``."""
+    return dt is True or isinstance(dt, np.bool_) and bool(dt)
 
 
 def _dt_of(sys):
-    return 0.0 if sys.dt in (0, None) else (True if sys.dt is True else float(sys.dt))
+    dt = sys.dt
+    if _unspecified(dt):
+        return True
+    return 0.0 if dt is None or dt == 0 else float(dt)
+
+
+def sample_time(sys):
+    """Sample time of a python-control system in seconds: ``0.0`` when it is continuous.
+
+    ``dt = 0`` and ``dt = None`` are continuous; python-control's ``dt=True``
+    (discrete with an unspecified period, which no spherectl kernel can step)
+    also gives ``0.0``. Every other value is the period: ``dt = 1.0`` is a
+    loop sampled once a second, although ``1.0 == True`` in Python (a test
+    ``dt in (0, None, True)`` would take it for continuous).
+
+    Examples
+    --------
+    >>> import numpy as np, spherectl as sc
+    >>> sample_time(sc.spherical_motor(dt=1.0)), sample_time(sc.spherical_motor(dt=np.float64(1.0)))
+    (1.0, 1.0)
+    >>> sample_time(sc.spherical_motor())
+    0.0
+    """
+    dt = _dt_of(sys)
+    return 0.0 if dt is True else dt
 
 
 def check_wiring(blocks):
@@ -73,6 +102,20 @@ def _continuous_sign_error(rough):
                       "dt=1e-3) or a boundary-layer law ('sat'/'tanh').")
 
 
+def _check_single_drivers(loop):
+    """Refuse a block input that the interconnection feeds from several block outputs (python-control sums them)."""
+    cmap = np.asarray(loop.connect_map)
+    outs = [(sub.name, lab) for sub in loop.syslist for lab in sub.output_labels]
+    ins = [(sub.name, lab) for sub in loop.syslist for lab in sub.input_labels]
+    for row in np.flatnonzero(np.count_nonzero(cmap, axis=1) > 1):
+        drivers = [outs[j] for j in np.flatnonzero(cmap[row])]
+        blk, lab = ins[row]
+        raise ValueError(f"input {lab!r} of block {blk!r} is driven by several outputs "
+                         f"{[f'{b}.{s}' for b, s in drivers]}, which python-control would add; an output "
+                         "may drive an input only alone: rename one of the signals (or sum them explicitly "
+                         "with controllers.torque_sum)")
+
+
 def check_loop(loop, *, linearize=False, inputs=False):
     """Check a closed loop before it is simulated or linearised; return it unchanged.
 
@@ -83,6 +126,8 @@ def check_loop(loop, *, linearize=False, inputs=False):
 
     * ``loop`` is a python-control IO system without external inputs (the
       simulators feed none: python-control would use zeros);
+    * no block input is driven by two outputs (python-control would silently
+      add them: two blocks that output ``tau_sw``);
     * every input of every block is driven by some block's output (python-control
       leaves an unconnected input at zero with only a generic "Unused input(s)"
       warning: a loop without an actuator block simulates with zero torque);
@@ -133,6 +178,7 @@ def check_loop(loop, *, linearize=False, inputs=False):
                          "a closed loop must generate every signal itself (build it with inplist=[], and add "
                          "a block that outputs these signals)")
     if isinstance(loop, control.InterconnectedSystem):
+        _check_single_drivers(loop)
         fed = np.asarray(loop.connect_map).any(axis=1)
         if inputs and loop.ninputs:
             fed = fed | np.asarray(loop.input_map).any(axis=1)
@@ -213,6 +259,7 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
     >>> "S[0]" in loop.output_labels and "tau[2]" in loop.output_labels
     True
     """
+    check_name(name, "name")
     blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator)
     return _wire(blocks, name, dt)
 

@@ -185,4 +185,11 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
         tau_max, source = reference_torque_bound(reference, params, margin=margin), "reference"
     else:
         tau_max, source = as_vec3(tau_max, "tau_max", positive=True), "user"
-    return FuzzyScaling(e_u / e_max, d_u / edot_max, tau_max / o_u, e_max, edot_max, tau_max, source)
+    with np.errstate(over="ignore"):
+        k_e, k_d, k_u = e_u / e_max, d_u / edot_max, tau_max / o_u
+    for name, k, arg in (("k_e", k_e, e_max), ("k_d", k_d, edot_max), ("k_u", k_u, tau_max)):
+        if not np.all(np.isfinite(k)) or not np.all(k > 0):
+            which = {"k_e": "e_max", "k_d": "edot_max", "k_u": "tau_max"}[name]
+            raise ValueError(f"{which}={arg.tolist()} gives a non-finite or zero FIS scaling {name}={k.tolist()}: "
+                             f"the {which} is too small or too large for float64")
+    return FuzzyScaling(k_e, k_d, k_u, e_max, edot_max, tau_max, source)

@@ -91,6 +91,7 @@ def _smc_bl(g, nominal, dt):
 def _error_blocks(g, dt):
     """Measured error and surface, plus the filtered derivative and its surface when any block uses them."""
     blocks = [tracking_error(dt=dt), sliding_surface(g["lam"], dt=dt)]
+    check_positive(g["tau_f"], "tau_f")  # checked even when no block uses it (a bad value is never silent)
     if "filtered" in (g["fis_edot"], g["switch_edot"]):
         blocks += [filtered_derivative(g["tau_f"], outputs="edot_f", dt=dt),
                    sliding_surface(g["lam"], edot="edot_f", output="S_f", name="surface_f", dt=dt)]

@@ -9,7 +9,8 @@ import control
 import numpy as np
 
 from .._backend import use_numba
-from .._validation import SimulationError, SingularOrientationError, as_float_array, check_dt, check_field
+from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
+                           check_flag)
 from ..blocks import Kernel, make_block, signal_names
 from . import _numba_plant
 from .dynamics import _forward
@@ -45,7 +46,10 @@ class MotorKernel(Kernel):
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):
-        """Constructor-equivalent checks of a new ``params`` value (MotorParams or ParamBatch)."""
+        """Constructor-equivalent checks of a new ``params`` (MotorParams or ParamBatch) or ``substeps`` value."""
+        if field == "substeps":
+            check_substeps(value, label)
+            return
         if field != "params":
             return
         if isinstance(value, MotorParams):
@@ -187,6 +191,15 @@ class MotorKernel(Kernel):
         return np.array(x, dtype=float, copy=True)
 
 
+def check_substeps(value, name="substeps"):
+    """Return a number of RK4 steps per sample: an integer ``>= 1`` (``TypeError``/``ValueError`` naming ``name``)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be a positive integer (RK4 steps per sample), got {value!r}")
+    if value < 1:
+        raise ValueError(f"{name} must be a positive integer (RK4 steps per sample), got {value!r}")
+    return int(value)
+
+
 def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None):
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
 
@@ -234,9 +247,9 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
             raise ValueError(f"dt={dt!r} s would need {dt / 1e-3:.3g} RK4 substeps of 1 ms per sample; "
                              "use a sample time <= 1000 s or pass substeps= explicitly")
         substeps = max(1, int(np.ceil(dt / 1e-3 - 1e-9))) if dt else 1
-    if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
-    kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance))
+    substeps = check_substeps(substeps, "substeps")
+    disturbance = check_flag(disturbance, "disturbance")
+    kernel = MotorKernel(params=params, dt=float(dt), substeps=substeps, disturbance=disturbance)
     inputs = ["tau", "d"] if disturbance else ["tau"]
     return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)
 

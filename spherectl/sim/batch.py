@@ -25,11 +25,12 @@ import sys
 
 import numpy as np
 
+from .._validation import check_finite_scalar, check_flag
 from .engine import check_limits, run_engine
 from .fused import FusedLoop
 from .metrics_stream import DEFAULT_CHATTER_CUTOFF, StreamingMetrics
 from .scenarios import (batched_kernels, is_state_key, normalise_scenarios, scenario_count, take_scenarios)
-from ..loops import check_loop
+from ..loops import check_loop, sample_time
 from .simulate import check_memory, initial_states, time_grid
 
 __all__ = ["run_batch", "BatchResult", "take_scenarios", "scenario_count", "batched_kernels", "progress_bar",
@@ -210,13 +211,20 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     >>> r.status.tolist(), r.reason[1]
     (['ok', 'failed'], 'qdot limit')
     """
-    if loop.dt in (0, None, True):
+    if not sample_time(loop):
         raise ValueError("run_batch needs a sampled loop (every block with dt > 0)")
     check_loop(loop)
     qdot_max, cos_margin = check_limits(qdot_max, cos_margin)
+    keep, metrics, hf, precompute = (check_flag(v, k) for k, v in
+                                     (("keep", keep), ("metrics", metrics), ("hf", hf), ("precompute", precompute)))
     scen = normalise_scenarios(scenarios)
     N = scenario_count(scen, n)
     t = time_grid(loop, T)
+    if t_start is not None:
+        t_start = check_finite_scalar(t_start, "t_start")
+        if not t[0] <= t_start <= t[-1]:
+            raise ValueError(f"t_start={t_start!r} must lie within the horizon [{t[0]:g}, {t[-1]:g}] s "
+                             "(the metric window starts there)")
     base = FusedLoop(loop, precompute=precompute)
     kernels = batched_kernels(base, scen, N)
     fl = FusedLoop(loop, kernels, precompute=precompute)

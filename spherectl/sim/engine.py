@@ -268,19 +268,29 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
     if cl is not None and record_states and not states_kw:
         blen = 1  # this compiled step returns states only at block ends
     x_safe = x.copy()
+    compiled_ran = cl is not None
     for k0 in range(0, nt, blen):
         tb = t[k0:k0 + blen]
         nb = tb.size
         last = k0 + nb >= nt
         if cl is not None:
-            if states_kw:
-                Xb = np.empty((N, nb, fl.nx))
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb)
-                X[:, k0:k0 + nb] = Xb
-            else:
-                if record_states:
-                    X[:, k0] = x
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last)
+            x_start = x.copy()
+            try:
+                if states_kw:
+                    Xb = np.empty((N, nb, fl.nx))
+                    Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb)
+                    X[:, k0:k0 + nb] = Xb
+                else:
+                    if record_states:
+                        X[:, k0] = x
+                    Yb, cb, kfb = cl.run_block(tb, x, cols, last=last)
+            except (ArithmeticError, ValueError, RuntimeError):
+                # the compiled step raised (numba raises ZeroDivisionError where NumPy gives inf): redo this
+                # block and the rest on the NumPy kernels, which report the fault per row (codes 1-9)
+                x[:] = x_start
+                x_safe[:] = x_start
+                cl = None
+        if cl is not None:
             Yb = np.asarray(Yb)
             new = np.flatnonzero((cb > 0) & (run.code == 0))
             for r in new:
@@ -302,7 +312,7 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
         for r in np.flatnonzero(run.code > 0):
             X[r, max(run.k_fail[r], 0):] = np.nan
     return EngineResult(t, run.code, run.k_fail, run.reason.astype(str), run.block.astype(str),
-                        run.signal.astype(str), rec, X, cl is not None, run.exception)
+                        run.signal.astype(str), rec, X, compiled_ran, run.exception)
 
 
 def _records_states(cl):

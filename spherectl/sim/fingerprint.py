@@ -13,8 +13,11 @@ hashes
   :class:`~spherectl.motor.params.ParamBatch` by their fields, fuzzy systems
   and lookup tables by their attributes (membership-function parameters,
   rules, methods, tables), Python callables (``references.from_callable``)
-  by their byte code, constants, defaults, closure values and the plain
-  values (numbers, strings, arrays) of the globals they read;
+  by their byte code, constants, defaults, closure values, the plain
+  values (numbers, strings, arrays) of the globals they read and the
+  module-level functions they call (rebinding such a helper changes the
+  fingerprint), and ``functools.partial`` objects by their function and
+  bound arguments;
 * for blocks that are not spherectl kernels, the state-space matrices or the
   update/output functions and ``params`` of a python-control system.
 
@@ -24,6 +27,7 @@ listed (a global object mutated between runs, a file it reads) is not seen.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import types
 
@@ -90,6 +94,10 @@ class _Writer:
                 self.obj(x, depth + 1)
         elif isinstance(v, types.FunctionType):
             self.function(v, depth)
+        elif isinstance(v, functools.partial):  # its function and bound arguments (no __dict__ state)
+            self.obj(v.func, depth + 1)
+            self.obj(v.args, depth + 1)
+            self.obj(v.keywords, depth + 1)
         elif isinstance(v, types.MethodType):
             self.obj(v.__func__, depth + 1)
             self.obj(v.__self__, depth + 1)
@@ -132,12 +140,33 @@ class _Writer:
             except ValueError:  # empty cell
                 self.put("empty-cell")
         g = f.__globals__
-        for name in f.__code__.co_names:  # plain values the function reads from its module
+        for name in _global_names(f.__code__):  # what the function reads from its module
             if name in g:
                 val = g[name]
                 if isinstance(val, _PLAIN + (np.ndarray, np.generic, tuple)):
                     self.put(name)
                     self.obj(val, depth + 1)
+                elif isinstance(val, (types.FunctionType, functools.partial)) or hasattr(val, "py_func"):
+                    # a helper it calls: rebinding the name or editing the helper changes the result. Helpers
+                    # of the same module are described fully (recursively); others by name and byte code
+                    # (their own globals are library state, left out)
+                    self.put(name)
+                    inner = getattr(val, "py_func", val)
+                    if isinstance(inner, types.FunctionType) and inner.__globals__ is not g:
+                        self.put(inner.__module__, inner.__qualname__)
+                        self.code(inner.__code__, depth + 1)
+                        self.obj(inner.__defaults__, depth + 1)
+                    else:
+                        self.obj(val, depth + 1)
+
+
+def _global_names(code):
+    """Names ``code`` and its nested code objects (lambdas, comprehensions) may read as globals."""
+    names = list(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            names += [n for n in _global_names(c) if n not in names]
+    return names
 
 
 def describe(value):

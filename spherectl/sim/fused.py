@@ -26,6 +26,7 @@ from __future__ import annotations
 import control
 import numpy as np
 from ..blocks import Kernel, KernelSystem
+from ..loops import sample_time
 
 __all__ = ["FusedLoop", "UnsupportedBlock"]
 
@@ -117,7 +118,7 @@ class FusedLoop:
         self.loop = loop
         self.current = None
         self.precompute = bool(precompute)
-        self.dt = 0.0 if loop.dt in (0, None, True) else float(loop.dt)
+        self.dt = sample_time(loop)
         self.names = [sys.name for sys in loop.syslist]
         self.kernels, self.xs, self.us, self.ys = [], [], [], []
         x_off = u_off = y_off = 0

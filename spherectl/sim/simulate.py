@@ -13,10 +13,9 @@ import warnings
 
 import control
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._validation import SimulationError, as_float_array, check_positive
-from ..loops import check_loop
+from ..loops import check_loop, sample_time
 from .engine import REASONS, check_limits, run_engine
 from .fused import FusedLoop, UnsupportedBlock
 from .scenarios import param_kernels
@@ -44,7 +43,7 @@ def check_memory(nbytes, what):
 
 
 def _loop_dt(loop):
-    return 0.0 if loop.dt in (0, None, True) else float(loop.dt)
+    return sample_time(loop)
 
 
 def time_grid(loop, T, output_dt=None):
@@ -82,12 +81,19 @@ def time_grid(loop, T, output_dt=None):
     if np.ndim(T) != 0:
         raise ValueError(f"T must be a horizon (float > 0) or a 1-D time array, got shape {np.shape(T)}")
     T = check_positive(T, "T")
+    if output_dt is not None and dt:
+        raise ValueError(f"output_dt is for continuous loops; a sampled loop (dt = {dt:g} s) records every sample")
     if output_dt is not None:
         output_dt = check_positive(output_dt, "output_dt")
     step = dt or (output_dt or 1e-3)
     n = T / step
     if n < 0.5:
         raise ValueError(f"T={T} is shorter than one step ({step})")
+    k = round(n)
+    if abs(n - k) > 1e-9 * max(1.0, n):
+        what = "the loop's sample time dt" if dt else "output_dt"
+        raise ValueError(f"T={T!r} is not a whole number of steps of {what} ({step:g} s): the grid would end at "
+                         f"{k * step:.6g} s, not at T; pass T = k * {step:g} (e.g. {max(k, 1) * step:.6g})")
     check_memory((n + 1) * 8.0, f"the time grid of T={T:g} s at {step:g} s ({n:.3g} steps)")
     return np.arange(int(round(n)) + 1) * step
 
@@ -288,7 +294,8 @@ def _first_nonfinite(loop, t, Y, X):
 # ---------------------------------------------------------------- simulate
 
 def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", output_dt=None, rtol=1e-7,
-             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=1e3, cos_margin=1e-2):
+             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=1e3, cos_margin=1e-2,
+             max_evals=None):
     """Simulate a closed loop and return python-control's ``TimeResponseData``.
 
     Parameters
@@ -319,7 +326,14 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     output_dt : float, optional
         Output spacing for continuous loops (default 1 ms).
     rtol, atol, solver, max_step
-        ``scipy.integrate.solve_ivp`` settings for continuous loops.
+        ``scipy.integrate.solve_ivp`` settings for continuous loops (``max_step``:
+        None or ``inf`` for no limit, else a positive step in seconds).
+    max_evals : int, optional
+        Budget of right-hand-side evaluations of a continuous run on spherectl's
+        engine (default ``max(20000, 100 x number of output points)``): a stiff,
+        diverging loop makes adaptive solvers take ever smaller steps, and would
+        run for minutes; past the budget the run fails (reason ``"solver step
+        limit"``) as ``on_fail`` says.
     on_fail : {"raise", "return"}
         On divergence or a non-finite signal: raise :class:`~spherectl.SimulationError`
         (default) or return the result with ``status="failed"`` (outputs NaN
@@ -373,6 +387,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     if U is not None and not loop.ninputs:
         raise ValueError("U was given but the loop has no external inputs")
     qdot_max, cos_margin = check_limits(qdot_max, cos_margin)
+    max_step = _check_max_step(max_step)
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
@@ -393,7 +408,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
     check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
     if not fl.dt:
-        return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail)
+        return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail, max_evals)
     res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin)
     Y = fl.outputs_from_columns(res.recorded[0])
     X = res.states[0]
@@ -404,17 +419,85 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     return _response(loop, t, Y, X, method=how)
 
 
-def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail):
+def _check_max_step(max_step):
+    """``max_step`` of ``solve_ivp``: None or ``inf`` (no limit), else a positive finite step (s)."""
+    if max_step is None:
+        return None
+    if isinstance(max_step, (bool, np.bool_)) or not isinstance(max_step, (int, float, np.integer, np.floating)):
+        raise TypeError(f"max_step must be None (no limit) or a positive number of seconds, got {max_step!r}")
+    if max_step == np.inf:
+        return None
+    if not max_step > 0 or not np.isfinite(max_step):
+        raise ValueError(f"max_step must be None or inf (no limit) or a positive step in seconds, got {max_step!r}")
+    return float(max_step)
+
+
+#: Default right-hand-side evaluation budget of a continuous run: per output point, and at least.
+EVALS_PER_POINT, MIN_EVALS = 100, 20_000
+
+
+def _check_max_evals(max_evals, n_points):
+    """The right-hand-side evaluation budget of a continuous run (default ``max(MIN_EVALS, 100 n_points)``)."""
+    if max_evals is None:
+        return max(MIN_EVALS, EVALS_PER_POINT * n_points)
+    from .._validation import check_count
+
+    return check_count(max_evals, "max_evals")
+
+
+def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
+    """``solve_ivp(fun, (t[0], t[-1]), x0, t_eval=t, ...)`` step by step, stopped after ``max_evals``
+    right-hand-side evaluations (a stiff, diverging loop makes adaptive solvers take ever smaller steps).
+
+    Returns ``(X, status, message, t_stop)``: ``X`` ``(n_t, nx)`` with NaN for points not reached;
+    ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
+    """
+    import scipy.integrate as si
+
+    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
+    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
+        cls = solver
+    elif isinstance(solver, str) and solver in methods:
+        cls = methods[solver]
+    else:
+        raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
+                         f"OdeSolver class, got {solver!r}")
     kw = {"max_step": max_step} if max_step else {}
-    sol = solve_ivp(fl.rhs, (t[0], t[-1]), x0, t_eval=t, method=solver, rtol=rtol, atol=atol, **kw)
-    if not sol.success:
-        raise SimulationError(f"solve_ivp failed in fused simulation of {loop.name!r}: {sol.message}",
-                              reason="solver failed")
-    X = sol.y.T
-    Y = np.zeros((t.size, fl.ny))
-    for k, tk in enumerate(t):
-        fl.evaluate(tk, X[k], Y[k])
+    ode = cls(fun, float(t[0]), np.asarray(x0, float), float(t[-1]), rtol=rtol, atol=atol, **kw)
+    X = np.full((t.size, np.size(x0)), np.nan)
+    X[0] = x0
+    i = 1  # next output point (t[0] is the initial state, as solve_ivp's t_eval includes it)
+    while True:
+        message = ode.step()
+        if ode.status == "failed":
+            return X, -1, message, float(ode.t)
+        i_new = int(np.searchsorted(t, ode.t, side="right"))
+        if i_new > i:
+            X[i:i_new] = ode.dense_output()(t[i:i_new]).T
+            i = i_new
+        if ode.status == "finished":
+            return X, 0, "", float(ode.t)
+        if ode.nfev >= max_evals:
+            return X, -2, (f"the {solver} solver spent its budget of {max_evals} right-hand-side evaluations "
+                           f"by t = {ode.t:.6g} s (last step {ode.t - ode.t_old:.3g} s): a stiff or diverging loop; "
+                           "lower the gains, use a sampled loop (dt > 0) or a stiff solver ('Radau', 'BDF'), "
+                           "or raise max_evals"), float(ode.t)
+
+
+def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail, max_evals=None):
+    max_evals = _check_max_evals(max_evals, t.size)
+    X, status, message, t_stop = _integrate(fl.rhs, t, x0, solver, rtol, atol, max_step, max_evals)
+    reached = int(np.isfinite(X).all(axis=1).sum()) if status else t.size
+    Y = np.full((t.size, fl.ny), np.nan)
+    for k in range(reached):
+        fl.evaluate(t[k], X[k], Y[k])
     Yout = fl.loop_outputs(Y)
+    if status:
+        reason = "solver step limit" if status == -2 else "solver failed"
+        Yout[reached:] = np.nan
+        X[reached:] = np.nan
+        return _fail(on_fail, loop, t, Yout, X, reason=f"{reason}: {message}", t_fail=t_stop, block="", signal="",
+                     method="fused")
     return _finish(loop, t, Yout, X, on_fail, "fused")
 
 

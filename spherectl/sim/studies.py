@@ -224,9 +224,32 @@ def _fingerprint(loop_fp, T, scen, batch_kw, backend):
     return h.hexdigest()
 
 
+def _prepare_out_dir(out_dir):
+    """``out_dir`` as a path string, the folder created if needed; ``TypeError``/``ValueError`` naming ``out_dir``."""
+    if isinstance(out_dir, bytes) or not isinstance(out_dir, (str, os.PathLike)):
+        raise TypeError(f"out_dir must be a folder path (str or os.PathLike) or None, got {out_dir!r}")
+    path = os.fspath(out_dir)
+    if not isinstance(path, str) or not path.strip():
+        raise ValueError(f"out_dir must name a folder, got {out_dir!r} (pass None to keep the chunks in memory only)")
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ValueError(f"out_dir {path!r} exists and is not a folder; give a folder for the study chunks")
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out_dir {path!r} cannot be created: {exc.strerror or exc}") from exc
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ValueError(f"out_dir {path!r} is not writable")
+    return path
+
+
 def _save_chunk(path, cols, fp, loop_fp):
     """Write a chunk atomically: a temporary file in the same directory, then ``os.replace``."""
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=os.path.dirname(path) or ".")
+    folder = os.path.dirname(path) or "."
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(f"out_dir {folder!r} disappeared during the study (deleted or moved while it ran); "
+                                f"chunk {os.path.basename(path)} could not be written. Rerun with the same out_dir "
+                                "to resume from the chunks that are still there")
+    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".", suffix=".tmp", dir=folder)
     try:
         with os.fdopen(fd, "wb") as f:
             np.savez(f, __fingerprint__=np.array(fp), __loop__=np.array(loop_fp),
@@ -286,6 +309,9 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
         Address (``"tcp://host:8786"``) of a Dask scheduler to connect to (closed afterwards).
     out_dir : str or path, optional
         Write each finished chunk there and skip chunks already written by a previous run.
+        The folder is created if needed; an empty path, a path that is a file or an
+        unwritable folder is refused (``ValueError``), and a folder deleted while the
+        study runs raises ``FileNotFoundError`` naming it.
     progress : bool or None
         tqdm bar over chunks (None: only when stderr is a terminal).
     columns : dict, optional
@@ -307,6 +333,8 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
     chunk_size = check_count(chunk_size, "chunk_size")
     bounds = [(a, min(a + chunk_size, N)) for a in range(0, N, chunk_size)]
     backend = _numba_plant.get_backend()
+    if out_dir is not None:
+        out_dir = _prepare_out_dir(out_dir)
     loop_fp = loop_fingerprint(loop) if out_dir is not None else ""
     chunks = []
     for a, b in bounds:
@@ -318,9 +346,8 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
     results = [None] * len(chunks)
     paths = [None] * len(chunks)
     if out_dir is not None:
-        os.makedirs(out_dir, exist_ok=True)
         for c, (_, _, fp) in enumerate(chunks):
-            paths[c] = os.path.join(os.fspath(out_dir), f"chunk_{c:05d}.npz")
+            paths[c] = os.path.join(out_dir, f"chunk_{c:05d}.npz")
             if os.path.exists(paths[c]):
                 results[c], why = _load_chunk(paths[c], fp, loop_fp, bounds[c][1] - bounds[c][0])
                 if why is not None:
@@ -378,13 +405,35 @@ def _block_names(loop):
     return [s.name for s in loop.syslist]
 
 
+#: Default ``noise`` of :func:`monte_carlo` and :func:`sweep`: the block ``"disturbance"`` if the loop has one.
+_DEFAULT_NOISE = "disturbance"
+
+
+class _DefaultNoise(str):
+    """The default ``noise`` argument: quietly skipped when the loop has no such block."""
+
+
+def _noise_block(noise, names):
+    """The name of the noise block whose seed a study varies, or None (``noise=None``, or no default block)."""
+    if noise is None:
+        return None
+    if isinstance(noise, _DefaultNoise):
+        return str(noise) if str(noise) in names else None
+    if not isinstance(noise, str):
+        raise TypeError(f"noise must be the name of the loop's noise block (str) or None, got {noise!r}")
+    if noise not in names:
+        raise ValueError(f"noise: no block named {noise!r} in the loop (its seed would not vary, every run would "
+                         f"share one noise); blocks are {names}; pass noise=None to keep the noise fixed")
+    return noise
+
+
 def _seed_streams(seed, n):
     ss = np.random.SeedSequence(seed)
     return ss.spawn(n)
 
 
 def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="motor", nominal=None,
-                noise="disturbance", extra=None, **study_kw):
+                noise=_DefaultNoise(_DEFAULT_NOISE), extra=None, **study_kw):
     """Monte Carlo over perturbed plants and noise seeds.
 
     Scenario ``i`` uses ``nominal.perturbed(rel, seed=<stream i of seed>, fields=fields)``
@@ -407,7 +456,9 @@ def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="moto
     nominal : MotorParams, optional
         Default: the loop plant's own parameters.
     noise : str or None
-        Name of the noise block whose ``seed`` is varied (None: keep it).
+        Name of the noise block whose ``seed`` is varied (None: keep it). The
+        default ``"disturbance"`` is skipped when the loop has no such block; a
+        name given explicitly must be a block of the loop.
     extra : dict, optional
         More scenario values (stacked over the ``n`` runs).
     **study_kw
@@ -434,13 +485,14 @@ def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="moto
         streams = _seed_streams(seed, n)
         scen[f"{plant}.params"] = MotorParams.stack(
             [nominal.perturbed(rel, seed=np.random.default_rng(s), fields=fields) for s in streams])
-    if noise is not None and noise in names:
+    noise = _noise_block(noise, names)
+    if noise is not None:
         scen[f"{noise}.seed"] = np.uint64(seed) * np.uint64(1_000_003) + np.arange(n, dtype=np.uint64)
     scen.update(extra or {})
     return run_study(loop, T, scen, n=n, **study_kw)
 
 
-def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise="disturbance", **study_kw):
+def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise=_DefaultNoise(_DEFAULT_NOISE), **study_kw):
     """Sweep over a grid of kernel fields (lambda, K, phi, noise power, ...).
 
     Parameters
@@ -457,6 +509,8 @@ def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise="disturba
         Runs per grid point (with different noise seeds when ``seed`` is given).
     seed : int, optional
         Noise seeds ``seed * 1_000_003 + j`` for the ``repeat`` runs of each point.
+    noise : str or None
+        Name of the noise block whose seed varies with ``seed`` (as for :func:`monte_carlo`).
     **study_kw
         Passed to :func:`run_study`.
 
@@ -500,7 +554,8 @@ def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise="disturba
             raise TypeError(f"grid[{k!r}] values must be real numbers or per-axis triples of one shape: {exc}") from None
     n = len(combos) * repeat
     names = _block_names(loop)
-    if seed is not None and noise in names:
+    noise = _noise_block(noise, names)
+    if seed is not None and noise is not None:
         scen[f"{noise}.seed"] = np.tile(np.uint64(seed) * np.uint64(1_000_003) + np.arange(repeat, dtype=np.uint64),
                                         len(combos))
     return run_study(loop, T, scen, n=n, **study_kw)

@@ -191,6 +191,57 @@ def _progress_callback(progress, total, preset):
     return None
 
 
+def _check_space(preset, space, train):
+    """Refuse bounds that cannot be searched: structural gains, values the preset refuses, ignored gains.
+
+    Each searched gain is built into the preset at both ends of its bound (the
+    other gains at their defaults) with the training sample time: a value the
+    constructors refuse (a negative end of a positive gain) is refused here,
+    naming the bound, instead of failing inside the optimiser; a gain whose two
+    ends give the very same controller blocks is not used by the preset (its
+    objective would be flat and the tuned value arbitrary).
+    """
+    from ..controllers import controller
+    from ..controllers.presets import _NON_NUMERIC
+    from ..motor import MotorParams
+    from ..sim.fingerprint import loop_fingerprint
+
+    dt = next(iter(train.values())).dt
+    nominal = MotorParams.default()
+    for k, b in space.items():
+        if k in _NON_NUMERIC:
+            raise ValueError(f"bounds[{k!r}]: {k!r} is a structural gain of preset {preset!r} (an integer count, a "
+                             "name or an object), which tune cannot search; build the preset with the value you "
+                             "want and search its real-valued gains")
+        prints = []
+        for v in (b.lo, b.hi):
+            try:
+                ctrl = controller(preset, nominal, dt=dt, **{k: float(v)})
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"bounds[{k!r}] = ({b.lo!r}, {b.hi!r}): preset {preset!r} refuses {k}={v!r} "
+                                 f"({exc}); keep the bound inside the values the gain allows") from None
+            prints.append([(blk.name, loop_fingerprint(blk)) for blk in ctrl.blocks])
+        if prints[0] == prints[1]:
+            raise ValueError(f"bounds[{k!r}]: preset {preset!r} does not use gain {k!r} with its other gains (the "
+                             f"controller is the same for {k}={b.lo!r} and {k}={b.hi!r}), so its objective is "
+                             "flat and a tuned value would be arbitrary; leave it out of bounds")
+
+
+def _all_failed_message(preset, space, rows):
+    """Why every candidate failed: the bounds and the most common failure reasons."""
+    reasons = {}
+    for r in rows:
+        for why in np.asarray(r["reasons"]).ravel().tolist():
+            if why:
+                reasons[why] = reasons.get(why, 0) + 1
+    common = sorted(reasons.items(), key=lambda kv: -kv[1])[:3]
+    n = sum(len(r["objective"]) for r in rows)
+    box = {k: (b.lo, b.hi, "log" if b.log else "lin") for k, b in space.items()}
+    return (f"tune({preset!r}): every one of the {n} candidates failed on at least one training scenario "
+            f"(reasons: {', '.join(f'{w!r} x {c}' for w, c in common) or 'unknown'}), so no gains were found; "
+            f"the bounds {box} hold no gains that finish the training runs: move or narrow them")
+
+
 def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None, client=None, progress=None):
     """Tune a preset's gains on a training scenario set.
 
@@ -235,6 +286,7 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     """
     space = search_space(preset, bounds)
     train = as_sets(training_sets() if train is None else train)
+    _check_space(preset, space, train)
     objective = TrackingObjective() if objective is None else objective
     if not callable(objective):
         raise TypeError(f"objective must be callable as objective(metrics), got {type(objective).__name__}")
@@ -250,25 +302,52 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     def gains_of(z):
         return {k: float(space[k].to_gain(z[i])) for i, k in enumerate(names)}
 
+    errors = []
+
     def fun(X):
+        try:
+            return evaluate(X)
+        except Exception as exc:  # scipy would wrap it in its "map-like callable" RuntimeError
+            errors.append(exc)
+            raise
+
+    def evaluate(X):
         X = np.atleast_2d(X)
         cands = [gains_of(X[:, s]) for s in range(X.shape[1])]
         metrics = evaluate_pooled(preset, cands, train, client=client)
-        j = np.asarray(objective(metrics), float)
-        if j.shape != (len(cands),) or not np.all(np.isfinite(j)):
-            raise ValueError(f"objective must return {len(cands)} finite values, got shape {j.shape}: "
-                             "give infeasible candidates a large finite penalty")
+        try:
+            j = np.asarray(objective(metrics), float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"objective must return {len(cands)} real numbers (one per candidate), and "
+                            f"converting what it returned to floats failed: {exc}") from exc
+        if j.shape != (len(cands),):
+            raise ValueError(f"objective must return one value per candidate, shape ({len(cands)},), got shape "
+                             f"{j.shape}")
+        if not np.all(np.isfinite(j)):
+            bad = j[~np.isfinite(j)][0]
+            raise ValueError(f"objective must return finite values, got {bad!r} for candidate "
+                             f"{int(np.flatnonzero(~np.isfinite(j))[0])}: give infeasible candidates a large "
+                             "finite penalty (spherectl.tuning.PENALTY)")
         terms = objective.terms(metrics) if hasattr(objective, "terms") else (np.full(len(cands), np.nan),) * 2
         gen = len(rows)
         rows.append({"generation": np.full(len(cands), gen), "candidate": np.arange(len(cands)),
                      **{k: np.array([c[k] for c in cands]) for k in names}, "objective": j,
                      "rms_deg": np.asarray(terms[0], float), "tv": np.asarray(terms[1], float),
-                     "n_failed": (~np.asarray(metrics["ok"], bool)).sum(1)})
+                     "n_failed": (~np.asarray(metrics["ok"], bool)).sum(1),
+                     "reasons": np.asarray(metrics.get("reason", np.zeros((len(cands), 0), str)))})
         return j
 
     cb = _progress_callback(progress, gens, preset)
-    res = minimise(fun, bnds, budget=budget, seed=int(seed), callback=cb)
-    history = Table.concat([Table(r) for r in rows])
+    try:
+        res = minimise(fun, bnds, budget=budget, seed=int(seed), callback=cb)
+    except Exception:
+        if errors:  # the error of spherectl's own objective code, not scipy's wrapper around it
+            errors[0].__suppress_context__ = True
+            raise errors[0]
+        raise
+    if all(np.all(r["n_failed"] > 0) for r in rows):
+        raise ValueError(_all_failed_message(preset, space, rows))
+    history = Table.concat([Table({k: v for k, v in r.items() if k != "reasons"}) for r in rows])
     best = int(np.argmin(history["objective"]))  # first of equal minima: deterministic
     gains = {k: float(history[k][best]) for k in names}
     desc = objective.describe() if hasattr(objective, "describe") else repr(objective)

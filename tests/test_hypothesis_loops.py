@@ -144,7 +144,7 @@ def test_simulate_horizon_right_answer_or_refusal(T, loop):
     resp, exc = outcome(lambda: sc.simulate(LOOPS[loop], T), ("T", "horizon"))
     if exc is None:
         finite_response(resp)
-        assert abs(resp.time[-1] - float(T)) <= DT + 1e-12 and resp.time[0] == 0.0
+        assert abs(resp.time[-1] - float(T)) <= 1e-9 * float(T) and resp.time[0] == 0.0  # ends at T (issue 24)
 
 
 @pytest.mark.parametrize("T", [1e13, 1e300])

@@ -1,6 +1,10 @@
 """``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import tempfile
 import time
 from pathlib import Path
 
@@ -13,7 +17,44 @@ from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, cl
                     lambda_limits, table_csv)
 from .provenance import provenance_markdown
 
-__all__ = ["reproduce", "lyapunov_evidence"]
+__all__ = ["reproduce", "lyapunov_evidence", "MANIFEST"]
+
+#: Written last into the output folder by a finished :func:`reproduce`: the files of that run.
+MANIFEST = "manifest.json"
+_STAGE_PREFIX = ".reproduce-partial-"
+
+
+def _old_outputs(out):
+    """Files of an earlier run in ``out``: those its manifest lists, else the two a run always writes."""
+    try:
+        listed = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+        names = [n for n in listed if isinstance(n, str) and os.path.basename(n) == n]
+    except (OSError, ValueError, KeyError, TypeError):
+        names = []
+    return list(dict.fromkeys(["report.md", "results.csv", *names]))
+
+
+def _commit(stage, out, names):
+    """Move a finished run from the staging folder ``stage`` into ``out``.
+
+    The old manifest and ``report.md`` go first and the new ``report.md`` and
+    manifest come last, so a folder holding ``report.md`` with a manifest is a
+    complete run, and an interrupted move never leaves an old report beside
+    new figures. Files of the earlier run that this run does not write are
+    removed.
+    """
+    for name in [MANIFEST, *_old_outputs(out)]:
+        if name not in names or name in (MANIFEST, "report.md"):
+            try:
+                (out / name).unlink()
+            except FileNotFoundError:
+                pass
+    for name in sorted(names, key=lambda n: n == "report.md"):
+        os.replace(stage / name, out / name)
+    tmp = out / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps({"complete": True, "files": sorted(names)}, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, out / MANIFEST)
+    shutil.rmtree(stage, ignore_errors=True)
 
 V_BAND = 0.02  # rad/s, see CLAIM_RULES[4]
 
@@ -55,7 +96,13 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     Parameters
     ----------
     out_dir : str or Path
-        Output folder (created).
+        Output folder (created). The run writes into a hidden staging folder
+        inside it and moves its files into place only when everything has
+        finished, ``report.md`` and :data:`MANIFEST` (the list of the run's
+        files) last; files of an earlier run there are replaced or removed. An
+        interrupted run leaves the earlier results as they were (or, if it is
+        interrupted while moving, no ``report.md``), never a mix that looks
+        complete.
     quick : bool
         Short horizons (1 s), three lambdas and one orientation for the margins, for smoke tests;
         the numbers then are not the published ones.
@@ -78,8 +125,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         ``{"table": [...], "claims": [...], "files": [...], "margins": {...}, "lyapunov": {...},
         "tuned": Table or None}``.
     """
-    from ..analysis.linear import DEFAULT_ORIENTATIONS
-    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
     from . import reproduce_tasks as rt
 
     if tuned not in ("auto", True, False):
@@ -95,8 +140,32 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     run_tuned = bool(tuned) and not quick
     if tuned is True and quick:
         log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    final = Path(out_dir)
+    final.mkdir(parents=True, exist_ok=True)
+    for old in final.glob(_STAGE_PREFIX + "*"):  # left by an interrupted run
+        shutil.rmtree(old, ignore_errors=True)
+    # everything is written into a staging folder and moved into place when the run finished (_commit)
+    out = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=final))
+    try:
+        res = _run(out, quick, log, actuator, run_tuned, jobs)
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    names = list(dict.fromkeys(os.path.relpath(f, out) for f in res["files"]))
+    if any(os.sep in n or n.startswith(".") for n in names):  # pragma: no cover - every task writes into out
+        raise RuntimeError(f"reproduce wrote files outside its output folder's top level: {names}")
+    _commit(out, final, names)
+    res["files"] = [str(final / n) for n in names] + [str(final / MANIFEST)]
+    log(f"wrote {len(names)} files to {final}")
+    return res
+
+
+def _run(out, quick, log, actuator, run_tuned, jobs):
+    """The experiments of :func:`reproduce`, every file written into ``out``."""
+    from ..analysis.linear import DEFAULT_ORIENTATIONS
+    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
+    from . import reproduce_tasks as rt
+
     T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)
     start = time.perf_counter()
 
@@ -194,7 +263,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     report = _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, margins, orients)
     (out / "report.md").write_text(report + tuned_md + "\n" + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
-    note(f"wrote {len(files)} files to {out}")
     return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp}
 
 

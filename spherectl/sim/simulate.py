@@ -449,8 +449,8 @@ def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     """``solve_ivp(fun, (t[0], t[-1]), x0, t_eval=t, ...)`` step by step, stopped after ``max_evals``
     right-hand-side evaluations (a stiff, diverging loop makes adaptive solvers take ever smaller steps).
 
-    Returns ``(X, status, message, t_stop)``: ``X`` ``(n_t, nx)`` with NaN for points not reached;
-    ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
+    Returns ``(X, status, message, t_stop, reached)``: ``X`` ``(n_t, nx)``, its first ``reached`` rows
+    computed (NaN after); ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
     """
     import scipy.integrate as si
 
@@ -470,32 +470,32 @@ def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     while True:
         message = ode.step()
         if ode.status == "failed":
-            return X, -1, message, float(ode.t)
+            return X, -1, message, float(ode.t), i
         i_new = int(np.searchsorted(t, ode.t, side="right"))
         if i_new > i:
             X[i:i_new] = ode.dense_output()(t[i:i_new]).T
             i = i_new
         if ode.status == "finished":
-            return X, 0, "", float(ode.t)
+            return X, 0, "", float(ode.t), i
         if ode.nfev >= max_evals:
             return X, -2, (f"the {solver} solver spent its budget of {max_evals} right-hand-side evaluations "
                            f"by t = {ode.t:.6g} s (last step {ode.t - ode.t_old:.3g} s): a stiff or diverging loop; "
                            "lower the gains, use a sampled loop (dt > 0) or a stiff solver ('Radau', 'BDF'), "
-                           "or raise max_evals"), float(ode.t)
+                           "or raise max_evals"), float(ode.t), i
 
 
 def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail, max_evals=None):
     max_evals = _check_max_evals(max_evals, t.size)
-    X, status, message, t_stop = _integrate(fl.rhs, t, x0, solver, rtol, atol, max_step, max_evals)
-    reached = int(np.isfinite(X).all(axis=1).sum()) if status else t.size
+    X, status, message, t_stop, reached = _integrate(fl.rhs, t, x0, solver, rtol, atol, max_step, max_evals)
     Y = np.full((t.size, fl.ny), np.nan)
     for k in range(reached):
         fl.evaluate(t[k], X[k], Y[k])
     Yout = fl.loop_outputs(Y)
     if status:
         reason = "solver step limit" if status == -2 else "solver failed"
-        Yout[reached:] = np.nan
-        X[reached:] = np.nan
+        bad = _first_nonfinite(loop, t[:reached], Yout[:reached], X[:reached])
+        if bad is not None:  # it went non-finite before the solver gave up: report that first
+            return _finish(loop, t, Yout, X, on_fail, "fused")
         return _fail(on_fail, loop, t, Yout, X, reason=f"{reason}: {message}", t_fail=t_stop, block="", signal="",
                      method="fused")
     return _finish(loop, t, Yout, X, on_fail, "fused")

@@ -220,11 +220,24 @@ def _check_space(preset, space, train):
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"bounds[{k!r}] = ({b.lo!r}, {b.hi!r}): preset {preset!r} refuses {k}={v!r} "
                                  f"({exc}); keep the bound inside the values the gain allows") from None
-            prints.append([(blk.name, loop_fingerprint(blk)) for blk in ctrl.blocks])
+            prints.append([(blk.name, loop_fingerprint(blk)) for blk in _torque_blocks(ctrl.blocks)])
         if prints[0] == prints[1]:
             raise ValueError(f"bounds[{k!r}]: preset {preset!r} does not use gain {k!r} with its other gains (the "
-                             f"controller is the same for {k}={b.lo!r} and {k}={b.hi!r}), so its objective is "
-                             "flat and a tuned value would be arbitrary; leave it out of bounds")
+                             f"torque it commands is computed the same way for {k}={b.lo!r} and {k}={b.hi!r}), "
+                             "so its objective is flat and a tuned value would be arbitrary; leave it out of bounds")
+
+
+def _torque_blocks(blocks, output="tau_cmd"):
+    """The controller blocks the torque ``output`` depends on (blocks feeding only reported signals, such as
+    the surface ``S`` of ``pid``, are left out), in block order."""
+    producer = {lab.split("[")[0]: b for b in blocks for lab in b.output_labels}
+    need, todo = set(), [output]
+    while todo:
+        b = producer.get(todo.pop())
+        if b is not None and b.name not in need:
+            need.add(b.name)
+            todo += [lab.split("[")[0] for lab in b.input_labels]
+    return [b for b in blocks if b.name in need]
 
 
 def _all_failed_message(preset, space, rows):

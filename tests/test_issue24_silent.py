@@ -49,8 +49,10 @@ def test_loop_sampled_at_one_second_steps_once_a_second(dt):
     assert r.time.tolist() == [0.0, 1.0, 2.0, 3.0]      # one sample a second, not the 1 ms continuous grid
     assert FusedLoop(L1).dt == 1.0
     # the state after one sample is the plant's ZOH step from x0 under the first torque (not an ODE solution)
+    from spherectl.sim.engine import run_sampled
+
     fl = FusedLoop(L1)
-    X, _ = fl.run_sampled(time_grid(L1, 3.0), initial_states(fl)[0])
+    X, _ = run_sampled(fl, time_grid(L1, 3.0), initial_states(fl)[0])
     np.testing.assert_array_equal(r.states, X.T)
     b = sc.run_batch(L1, 3.0, n=1, cutoff=0.1, hf=False)  # was "needs a sampled loop"
     assert b.time.tolist() == [0.0, 1.0, 2.0, 3.0]

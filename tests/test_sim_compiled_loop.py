@@ -15,7 +15,7 @@ from spherectl.blocks import Kernel, make_block  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
 from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
-from spherectl.sim.compiled import (FAILURE_CODES, NotCompilable, Param, Twin, compile_loop, loop_spec,  # noqa: E402
+from spherectl.sim.compiled import (FAILURE_CODES, NotCompilable, Param, Twin, compile_loop, loop_spec, set_threads,  # noqa: E402
                                     register_twin, simulate_compiled)
 
 DT = 1e-3
@@ -107,7 +107,16 @@ def test_rows_independent_of_batch_size_bitwise(compiled):
     for r in (0, 3):
         Y1, _, _ = cl.run_block(t, X0[r:r + 1].copy(), cols, last=True)
         np.testing.assert_array_equal(Y1[0], Yall[r])
-    assert numba.config.NUMBA_NUM_THREADS < 2 or cl._parallel is not cl._serial
+    # rows split over threads (one compiled variant): the same bits for any thread count and split
+    X0 = np.tile(x0, (40, 1))
+    X0[:, 3:6] += np.linspace(-0.2, 0.2, 40)[:, None] * [1, 1, 1]
+    want, _, _ = cl.run_block(t[:50], X0.copy(), cols, last=True)
+    old = set_threads(3)
+    try:
+        got, _, _ = cl.run_block(t[:50], X0.copy(), cols, last=True)
+    finally:
+        set_threads(old)
+    np.testing.assert_array_equal(got, want)
 
 
 def test_batched_parameters_equal_numpy_batch():
@@ -234,7 +243,7 @@ def test_structure_cache_shares_the_compiled_step(compiled):
     loop, cl = compiled["smc-bl"]
     loop2 = make_loop("smc-bl", K=0.01, lam=10.0)
     cl2 = compile_loop(FusedLoop(loop2))
-    assert cl2._serial is cl._serial          # same structure: no recompilation
+    assert cl2._step is cl._step          # same structure: no recompilation
     assert cl2.source() == cl.source() and "def run(" in cl.source() and "prange" in cl.source(parallel=True)
     assert loop_spec(cl.fused).structure() == loop_spec(cl2.fused).structure()
     t = time_grid(loop, 0.3)

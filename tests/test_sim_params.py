@@ -149,7 +149,7 @@ def test_progress_bar_is_tqdm_auto_and_on_in_jupyter(monkeypatch):
 def test_one_switch_moves_every_compiled_path_of_the_engine(monkeypatch):
     pytest.importorskip("numba")
     calls = {"plant": 0, "metrics": 0}
-    rk4, acc = _numba_plant.rk4_zoh, metrics_stream._compiled_accumulate
+    rk4, acc = _numba_plant.rk4_zoh, metrics_stream._numba_kernels
 
     def spy_rk4(*a, **k):
         calls["plant"] += 1
@@ -160,7 +160,7 @@ def test_one_switch_moves_every_compiled_path_of_the_engine(monkeypatch):
         return acc()
 
     monkeypatch.setattr(_numba_plant, "rk4_zoh", spy_rk4)
-    monkeypatch.setattr(metrics_stream, "_compiled_accumulate", spy_acc)
+    monkeypatch.setattr(metrics_stream, "_numba_kernels", spy_acc)
     loop = loop_for()
     out = {}
     for be in ("numpy", "numba"):

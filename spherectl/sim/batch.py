@@ -224,14 +224,11 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     nt = t.size
     out_cols = fl.output_cols
     m0 = out_cols.size
-    cols = [out_cols]
+    acc = mcols = None
     if metrics:
-        e_cols, tau_cols = fl.signal_columns("e"), fl.signal_columns("tau")
-        cols += [e_cols, tau_cols]
+        mcols = np.concatenate([fl.signal_columns("e"), fl.signal_columns("tau")]).astype(np.int64)
         acc = StreamingMetrics(t, (N, 3), t_start=t_start, cutoff=cutoff, hf=hf)
-    cols = np.concatenate(cols).astype(np.int64)
-    if not keep:
-        cols = cols[m0:]
+    cols = np.asarray(out_cols if keep else out_cols[:0], np.int64)
     if keep:
         check_memory(float(N) * nt * (fl.nx + cols.size) * 8.0, f"keeping {N} x {nt} steps")
     rows = {}
@@ -242,16 +239,9 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
             rows[r] = FusedLoop(loop, batched_kernels(base, sub, 1) if sub else None, precompute=precompute)
         return rows[r]
 
-    def consume(k0, Yb):
-        if not metrics:
-            return
-        off = m0 if keep else 0
-        with np.errstate(all="ignore"):  # failed rows hold NaN; their metrics become NaN
-            acc.update_block(k0, Yb[:, :, off:off + 3], Yb[:, :, off + 3:off + 6])
-
     bar = progress_bar(progress, nt, "batch")
     try:
-        res = run_engine(fl, t, x0, out_cols=cols, record=keep, record_states=keep, consume=consume,
+        res = run_engine(fl, t, x0, out_cols=cols, record=keep, record_states=keep, metrics=acc, metric_cols=mcols,
                          qdot_max=qdot_max, cos_margin=cos_margin, compiled=compiled, row_loop=row_loop,
                          progress=bar)
     finally:

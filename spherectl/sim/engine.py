@@ -198,7 +198,7 @@ class _Run:
 
 
 def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, consume=None, qdot_max=1e3,
-               cos_margin=1e-2, compiled="auto", row_loop=None, progress=None):
+               cos_margin=1e-2, compiled="auto", row_loop=None, progress=None, metrics=None, metric_cols=None):
     """Step ``N`` scenarios of the sampled fused loop ``fl`` on the time grid ``t`` from ``x0`` ``(N, nx)``.
 
     Parameters
@@ -226,6 +226,12 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
         ``row_loop(r) -> FusedLoop`` of scenario ``r`` alone: isolates a row
         whose kernels raise (without it, every row still running fails).
     progress : object with ``update(n)``, optional
+    metrics : StreamingMetrics, optional
+        Streaming metrics of the ``N`` rows, fed from the columns
+        ``metric_cols`` of ``Y`` (``e`` then ``tau``): inside the compiled
+        step when it runs (nothing recorded), else from recorded columns
+        with :meth:`~spherectl.sim.metrics_stream.StreamingMetrics.update_block`.
+        The metrics of failed rows are meaningless (discard them).
 
     Returns
     -------
@@ -264,6 +270,13 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
     elif compiled is not False and compiled is not None:
         cl = compiled
     blen = fl.source_block_length(N)
+    m_in = metrics is not None and cl is not None and _takes_metrics(cl)  # metrics inside the compiled step
+    m_rec = metrics is not None and not m_in
+    nrec = cols.size
+    if m_rec:
+        metric_cols = np.asarray(metric_cols, np.int64)
+        cols = np.concatenate([cols, metric_cols])
+    mkw = {"metrics": metrics, "metric_cols": metric_cols} if m_in else {}
     states_kw = cl is not None and record_states and _records_states(cl)
     if cl is not None and record_states and not states_kw:
         blen = 1  # this compiled step returns states only at block ends
@@ -275,12 +288,12 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
         if cl is not None:
             if states_kw:
                 Xb = np.empty((N, nb, fl.nx))
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb)
+                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb, **mkw, **({"k0": k0} if mkw else {}))
                 X[:, k0:k0 + nb] = Xb
             else:
                 if record_states:
                     X[:, k0] = x
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last)
+                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, **mkw, **({"k0": k0} if mkw else {}))
             Yb = np.asarray(Yb)
             new = np.flatnonzero((cb > 0) & (run.code == 0))
             for r in new:
@@ -292,6 +305,11 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
                 j0 = run.k_fail[r] - k0
                 if j0 < nb:
                     Yb[r, max(j0, 0):] = np.nan
+        if m_rec:
+            C = metrics.C
+            with np.errstate(all="ignore"):  # failed rows hold NaN (their metrics are discarded)
+                metrics.update_block(k0, Yb[:, :, nrec:nrec + C], Yb[:, :, nrec + C:nrec + 2 * C])
+            Yb = Yb[:, :, :nrec]
         if rec is not None:
             rec[:, k0:k0 + nb] = Yb
         if consume is not None:
@@ -303,6 +321,14 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
             X[r, max(run.k_fail[r], 0):] = np.nan
     return EngineResult(t, run.code, run.k_fail, run.reason.astype(str), run.block.astype(str),
                         run.signal.astype(str), rec, X, cl is not None, run.exception)
+
+
+def _takes_metrics(cl):
+    """Whether ``cl.run_block`` accumulates streaming metrics (``metrics=``, ``metric_cols=``, ``k0=``)."""
+    try:
+        return "metrics" in inspect.signature(cl.run_block).parameters
+    except (TypeError, ValueError):  # pragma: no cover - builtins without signatures
+        return False
 
 
 def _records_states(cl):

@@ -14,16 +14,21 @@ floating-point summation order (tested to 1e-12):
   ``sum (x - mean)^2 / n`` (from running sums of the signal shifted by its
   first sample), and the low-frequency part is the sum of the one-sided
   periodogram bins ``0 < f_m <= cutoff``, ``P_m = 2 |X_m|^2 / n^2``, with the few
-  DFT coefficients ``X_m`` accumulated exactly, block by block, as a matrix
-  product of a short buffer of samples with ``cos/sin(2 pi m k / n)`` (summed in a
-  fixed order per scenario, numba-compiled when :func:`spherectl._backend.use_numba` says so at call time,
-  so results do not depend on
-  the batch composition). The
-  fraction is ``1 - low / total``. Memory is ``O(N n_ch (2 M + B))`` for
-  ``M = floor(cutoff n / fs)`` bins and a buffer of ``B`` samples; the cost is
-  about ``2 M`` multiply-adds per sample and channel (e.g. 400 for a 10 s run
-  at 1 kHz with the default 20 Hz cutoff). Requires a uniform time grid (as
-  sampled loops have); pass ``hf=False`` to skip it.
+  DFT coefficients ``X_m`` accumulated exactly, per row and in sample order
+  (so results do not depend on the batch composition). The weights
+  ``cos/sin(2 pi m k / n)`` of a block of samples are one tile shared by every
+  row, gathered from a table of ``cos/sin(2 pi i / n)`` (computed once per
+  ``n``) at the exact integer index ``m k mod n``. The fraction is
+  ``1 - low / total``. Memory is ``O(N n_ch 2 M)`` for ``M = floor(cutoff n / fs)``
+  bins; the cost is ``2 M`` multiply-adds per sample and channel (e.g. 400 for a
+  10 s run at 1 kHz with the default 20 Hz cutoff). Requires a uniform time
+  grid (as sampled loops have); pass ``hf=False`` to skip it.
+
+One row's state is one contiguous vector (:data:`ROW_FIELDS`, :data:`ROW_SCALARS`),
+so the compiled loop step of :mod:`spherectl.sim.compiled` updates it inside
+its row loop (:mod:`spherectl.sim.metrics_kernels`): no recorded ``e``/``tau``,
+no copies, no separate metrics pass. Every path (NumPy per sample, numba per
+block, inside the compiled step) gives the same bits.
 """
 from __future__ import annotations
 
@@ -32,6 +37,11 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import check_count, check_finite_scalar, check_positive
 
+# one row's state (the layout of spherectl.sim.metrics_kernels.sample; kept here so NumPy needs no numba)
+ROW_FIELDS = ("abs_e", "sq_e", "tabs_e", "sq_tau", "tv", "max_e", "max_tau",
+           "p_ae", "p_e2", "p_te", "p_tau2", "p_tau", "shift", "s1", "s2")
+ROW_SCALARS = ("sq_e_tot", "p_ne2", "max_e_tot", "has_prev", "has_shift")
+
 __all__ = ["StreamingMetrics", "METRIC_NAMES", "DEFAULT_CHATTER_CUTOFF"]
 
 #: Default cutoff (Hz) separating tracking content from chattering, of the streaming metrics and of
@@ -39,94 +49,30 @@ __all__ = ["StreamingMetrics", "METRIC_NAMES", "DEFAULT_CHATTER_CUTOFF"]
 DEFAULT_CHATTER_CUTOFF = 20.0
 
 _ACC = {}
+_TABLES = {}
+
+
+def _numba_kernels():
+    """The per-row numba kernels (:mod:`spherectl.sim.metrics_kernels`), imported on first use."""
+    from . import metrics_kernels
+
+    return metrics_kernels
 
 
 def _compiled_accumulate():
-    """The numba kernel of :func:`_accumulate` (compiled on first use)."""
-    if "f" not in _ACC:
-        import numba
-
-        @numba.njit(cache=True)
-        def acc(X, W, buf):
-            nm, nk = W.shape
-            nc = buf.shape[1]
-            for k in range(nk):
-                for m in range(nm):
-                    w = W[m, k]
-                    for c in range(nc):
-                        X[m, c] += w * buf[k, c]
-        _ACC["f"] = acc
-    return _ACC["f"]
+    """The numba DFT kernel of the HF power fraction (:func:`spherectl.sim.metrics_kernels.dft`)."""
+    return _numba_kernels().dft
 
 
-def _compiled_block():
-    """numba kernel of :meth:`StreamingMetrics.update_block`: the per-sample arithmetic of
-    :meth:`StreamingMetrics.update`, element by element in the same order (bit for bit)."""
-    if "block" not in _ACC:
-        import numba
-
-        @numba.njit(cache=True)
-        def block(E, TAU, t, k0, origin, has_prev, prev, acc, mx, hf, shift, s1, s2, D):
-            # E, TAU, D: (nb, R, C); prev: (5, R, C) ae, e2, te, tau2, tau and prev_ne2 in acc[5, :, 0]
-            # acc: (6, R, C) abs_e, sq_e, tabs_e, sq_tau, tv, [sq_e_tot, prev_ne2 in columns 0, 1]
-            # mx: (3, R, C) max_e, max_tau, [max_e_tot in column 0]
-            nb, R, C = E.shape
-            for j in range(nb):
-                k = k0 + j
-                dto = t[k] - origin
-                h = 0.5 * (t[k] - t[k - 1]) if has_prev else 0.0
-                for r in range(R):
-                    ne2 = 0.0
-                    for c in range(C):
-                        e = E[j, r, c]
-                        ne2 += e * e
-                    for c in range(C):
-                        e = E[j, r, c]
-                        tau = TAU[j, r, c]
-                        ae = abs(e)
-                        e2 = e * e
-                        tau2 = tau * tau
-                        te = ae * dto
-                        if has_prev:
-                            acc[0, r, c] += (prev[0, r, c] + ae) * h
-                            acc[1, r, c] += (prev[1, r, c] + e2) * h
-                            acc[2, r, c] += (prev[2, r, c] + te) * h
-                            acc[3, r, c] += (prev[3, r, c] + tau2) * h
-                            acc[4, r, c] += abs(tau - prev[4, r, c])
-                        m = mx[0, r, c]
-                        mx[0, r, c] = ae if (ae != ae or ae > m) else m
-                        at = abs(tau)
-                        m = mx[1, r, c]
-                        mx[1, r, c] = at if (at != at or at > m) else m
-                        prev[0, r, c], prev[1, r, c], prev[2, r, c] = ae, e2, te
-                        prev[3, r, c], prev[4, r, c] = tau2, tau
-                        if hf:
-                            d = tau - shift[r, c]
-                            s1[r, c] += d
-                            s2[r, c] += d * d
-                            D[j, r, c] = d
-                    if has_prev:
-                        acc[5, r, 0] += (acc[5, r, 1] + ne2) * h
-                    acc[5, r, 1] = ne2
-                    sq = np.sqrt(ne2)
-                    m = mx[2, r, 0]
-                    mx[2, r, 0] = sq if (sq != sq or sq > m) else m
-                has_prev = True
-        _ACC["block"] = block
-    return _ACC["block"]
-
-
-def _accumulate(X, W, buf):
-    """``X += W @ buf`` summing over the sample axis in a fixed order for every column, so each
-    scenario's result is independent of how many scenarios share the batch (BLAS is not).
-
-    Compiled when the one backend switch says so (:func:`spherectl._backend.use_numba`, asked at call time).
-    """
-    if use_numba():
-        _compiled_accumulate()(X, np.ascontiguousarray(W), np.ascontiguousarray(buf))
-    else:
-        for k in range(W.shape[1]):
-            X += W[:, k:k + 1] * buf[k]
+def dft_tables(n):
+    """``cos, sin(2 pi i / n)`` for ``i < n`` (cached per ``n``): every DFT weight is one of them."""
+    tab = _TABLES.get(n)
+    if tab is None:
+        ph = np.arange(n) * (2.0 * np.pi / n)
+        tab = _TABLES[n] = (np.cos(ph), np.sin(ph))
+        if len(_TABLES) > 8:
+            _TABLES.pop(next(iter(_TABLES)))
+    return tab
 
 
 #: Metric arrays produced (name -> description); per-channel arrays have shape (N, n_ch).
@@ -189,15 +135,15 @@ class StreamingMetrics:
             self.k0, self.origin = int(keep[0]), float(t_start)
         self.n = t.size - self.k0
         self.T = float(t[-1] - t[self.k0])
-        z = lambda: np.zeros(self.shape)  # noqa: E731
-        zt = lambda: np.zeros(self.shape[:-1])  # noqa: E731
-        self.abs_e, self.sq_e, self.tabs_e, self.sq_tau = z(), z(), z(), z()
-        self.sq_e_tot = zt()
-        self.max_e, self.max_tau, self.tv = z(), z(), z()
-        self.max_e_tot = zt()
-        self._prev = None
+        self.C = C = self.shape[-1]
+        self.R = R = int(np.prod(self.shape[:-1], dtype=np.int64))
+        # one row per scenario: the per-channel fields, then the scalars (layout of metrics_kernels.sample)
+        self.state = np.zeros((R, len(ROW_FIELDS) * C + len(ROW_SCALARS)))
+        self._v = {f: self.state[:, i * C:(i + 1) * C] for i, f in enumerate(ROW_FIELDS)}
+        self._v.update({f: self.state[:, len(ROW_FIELDS) * C + i] for i, f in enumerate(ROW_SCALARS)})
         self.hf = bool(hf)
         self.cutoff = check_positive(cutoff, "cutoff")  # cutoff <= 0 would count all power as chattering
+        self.nbuf = 0
         if self.hf:
             dt = np.diff(t[self.k0:])
             if np.ptp(dt) > 1e-9 * np.mean(dt):
@@ -206,44 +152,51 @@ class StreamingMetrics:
             if self.cutoff >= fs / 2:
                 raise ValueError(f"cutoff = {cutoff} Hz must be below the Nyquist frequency fs/2 = {fs / 2} Hz")
             f = np.fft.rfftfreq(self.n, 1.0 / fs)  # the grid scipy.signal.periodogram uses
-            self.bins = np.flatnonzero((f > 0) & (f <= self.cutoff))
+            self.bins = np.flatnonzero((f > 0) & (f <= self.cutoff))  # 1, 2, ..., M (f ascends from 0)
             self.fs = fs
             self.B = check_count(buffer, "buffer")
-            self.buf = np.empty((self.B,) + self.shape)
-            self.nbuf = 0
-            self.X = np.zeros((2 * self.bins.size, int(np.prod(self.shape))))
-            self.shift = None
-            self.s1, self.s2 = z(), z()
-            self.j = 0  # kept-sample counter
+            self.buf = np.empty((self.B, R, C))
+            self.X = np.zeros((R, C, 2 * self.bins.size))  # per row and channel: Re X_m, then Im X_m
+            self.j = 0  # kept samples already in X
+        else:
+            self.bins = np.zeros(0, np.int64)
+            self.X = np.zeros((R, C, 0))
+
+    def _rows(self, a):
+        return np.reshape(a, (self.R, self.C))
 
     def update(self, k, e, tau):
         """Add sample ``k`` of ``e`` and ``tau`` (shape ``shape``)."""
         if k < self.k0:
             return
+        v = self._v
+        e, tau = self._rows(e), self._rows(tau)
         ae = np.abs(e)
         e2 = e * e
         tau2 = tau * tau
         ne2 = np.sum(e2, axis=-1)
         te = ae * (self.t[k] - self.origin)
-        if self._prev is not None:
+        if self.R and self.state[0, -2]:  # has_prev (every row alike on this path)
             h = 0.5 * (self.t[k] - self.t[k - 1])
-            pae, pe2, pte, ptau2, pne2, ptau = self._prev
-            self.abs_e += (pae + ae) * h
-            self.sq_e += (pe2 + e2) * h
-            self.tabs_e += (pte + te) * h
-            self.sq_tau += (ptau2 + tau2) * h
-            self.sq_e_tot += (pne2 + ne2) * h
-            self.tv += np.abs(tau - ptau)
-        np.maximum(self.max_e, ae, out=self.max_e)
-        np.maximum(self.max_tau, np.abs(tau), out=self.max_tau)
-        np.maximum(self.max_e_tot, np.sqrt(ne2), out=self.max_e_tot)
-        self._prev = (ae, e2, te, tau2, ne2, np.array(tau, copy=True))
+            v["abs_e"] += (v["p_ae"] + ae) * h
+            v["sq_e"] += (v["p_e2"] + e2) * h
+            v["tabs_e"] += (v["p_te"] + te) * h
+            v["sq_tau"] += (v["p_tau2"] + tau2) * h
+            v["sq_e_tot"] += (v["p_ne2"] + ne2) * h
+            v["tv"] += np.abs(tau - v["p_tau"])
+        np.maximum(v["max_e"], ae, out=v["max_e"])
+        np.maximum(v["max_tau"], np.abs(tau), out=v["max_tau"])
+        np.maximum(v["max_e_tot"], np.sqrt(ne2), out=v["max_e_tot"])
+        v["p_ae"][...], v["p_e2"][...], v["p_te"][...], v["p_tau2"][...] = ae, e2, te, tau2
+        v["p_ne2"][...], v["p_tau"][...] = ne2, tau
+        v["has_prev"][...] = 1.0
         if self.hf:
-            if self.shift is None:
-                self.shift = np.array(tau, copy=True)
-            d = tau - self.shift
-            self.s1 += d
-            self.s2 += d * d
+            if self.R and not self.state[0, -1]:
+                v["shift"][...] = tau
+                v["has_shift"][...] = 1.0
+            d = tau - v["shift"]
+            v["s1"] += d
+            v["s2"] += d * d
             self.buf[self.nbuf] = d
             self.nbuf += 1
             if self.nbuf == self.B:
@@ -254,8 +207,8 @@ class StreamingMetrics:
         axis -2, as the engine's blocks hold them).
 
         The same numbers as :meth:`update` per sample, bit for bit: compiled (numba, when
-        :func:`spherectl._backend.use_numba` says so) with the same arithmetic in the same order, else
-        :meth:`update` sample by sample.
+        :func:`spherectl._backend.use_numba` says so) row by row with the same arithmetic in the same
+        order (no copies of ``e`` and ``tau``), else :meth:`update` sample by sample.
         """
         e = np.asarray(e, float)
         tau = np.asarray(tau, float)
@@ -265,88 +218,85 @@ class StreamingMetrics:
             for j in range(skip, nb):
                 self.update(k0 + j, e[..., j, :], tau[..., j, :])
             return
-        k0 += skip
-        C = self.shape[-1]
-        R = int(np.prod(self.shape[:-1]))
-        E = np.ascontiguousarray(np.moveaxis(e[..., skip:, :], -2, 0).reshape(-1, R, C))
-        TAU = np.ascontiguousarray(np.moveaxis(tau[..., skip:, :], -2, 0).reshape(-1, R, C))
-        n = E.shape[0]
-        has_prev = self._prev is not None
-        prev = np.zeros((5, R, C))
-        acc = np.zeros((6, R, C))
-        mx = np.zeros((3, R, C))
-        acc[0], acc[1], acc[2], acc[3], acc[4] = (a.reshape(R, C) for a in
-                                                  (self.abs_e, self.sq_e, self.tabs_e, self.sq_tau, self.tv))
-        acc[5, :, 0] = self.sq_e_tot.reshape(R)
-        mx[0], mx[1] = self.max_e.reshape(R, C), self.max_tau.reshape(R, C)
-        mx[2, :, 0] = self.max_e_tot.reshape(R)
-        if has_prev:
-            pae, pe2, pte, ptau2, pne2, ptau = self._prev
-            prev[0], prev[1], prev[2], prev[3], prev[4] = (np.reshape(a, (R, C)) for a in (pae, pe2, pte, ptau2, ptau))
-            acc[5, :, 1] = np.reshape(pne2, R)
-        if self.hf and self.shift is None:
-            self.shift = np.array(tau[..., skip, :], copy=True)
-        shift = np.ascontiguousarray(np.reshape(self.shift, (R, C))) if self.hf else np.zeros((R, C))
-        s1 = np.ascontiguousarray(self.s1.reshape(R, C)) if self.hf else np.zeros((R, C))
-        s2 = np.ascontiguousarray(self.s2.reshape(R, C)) if self.hf else np.zeros((R, C))
-        D = np.empty((n, R, C)) if self.hf else np.empty((0, R, C))
-        _compiled_block()(E, TAU, self.t, k0, self.origin, has_prev, prev, acc, mx, self.hf, shift, s1, s2, D)
-        shp, shp0 = self.shape, self.shape[:-1]
-        self.abs_e, self.sq_e, self.tabs_e, self.sq_tau, self.tv = (acc[i].reshape(shp).copy() for i in range(5))
-        self.sq_e_tot = acc[5, :, 0].reshape(shp0).copy()
-        self.max_e, self.max_tau = mx[0].reshape(shp).copy(), mx[1].reshape(shp).copy()
-        self.max_e_tot = mx[2, :, 0].reshape(shp0).copy()
-        self._prev = tuple(prev[i].reshape(shp).copy() for i in range(4)) + (
-            acc[5, :, 1].reshape(shp0).copy(), prev[4].reshape(shp).copy())
-        if self.hf:
-            self.s1, self.s2 = s1.reshape(shp), s2.reshape(shp)
-            i = 0
-            while i < n:
-                take = min(self.B - self.nbuf, n - i)
-                self.buf[self.nbuf:self.nbuf + take] = D[i:i + take].reshape((take,) + shp)
-                self.nbuf += take
-                i += take
-                if self.nbuf == self.B:
-                    self._flush()
+        _, origin, hf, S, X, W = self.compiled_args(k0 + skip, nb - skip)
+        E = e.reshape((self.R,) + e.shape[-2:])[:, skip:]
+        TAU = tau.reshape((self.R,) + tau.shape[-2:])[:, skip:]
+        _numba_kernels().block(E, TAU, self.t, k0 + skip, origin, hf, S, X, W)
+
+    def weights(self, k, nb):
+        """DFT weights ``(nb, 2 M)`` of the samples ``k .. k + nb - 1`` (all at or after the window start).
+
+        Row ``j``: ``cos(2 pi m kk / n)`` for the bins ``m``, then ``sin``, with ``kk = k + j - k0`` the
+        index of the sample in the window, taken from :func:`dft_tables` (no trigonometry per call).
+        """
+        M = self.bins.size
+        W = np.empty((nb, 2 * M))
+        if not M:
+            return W
+        cos_tab, sin_tab = dft_tables(self.n)
+        if use_numba():
+            _numba_kernels().tile(cos_tab, sin_tab, int(self.bins[0]), M, self.n, k - self.k0, nb, W)
+        else:
+            idx = np.outer(np.arange(k - self.k0, k - self.k0 + nb), self.bins) % self.n  # exact integers
+            W[:, :M], W[:, M:] = cos_tab[idx], sin_tab[idx]
+        return W
+
+    def compiled_args(self, kb, nb):
+        """The metric arguments of a compiled pass over the samples ``kb .. kb + nb - 1`` (each row once):
+        ``(k0, origin, hf, state, X, W)``, ``W`` the block's DFT weights (rows before the window
+        start unused); ``state`` and ``X`` are updated in place by the pass
+        (:func:`spherectl.sim.metrics_kernels.block`, or the compiled loop step)."""
+        self._flush()
+        lo = max(kb, self.k0)
+        W = np.zeros((nb, 2 * self.bins.size)) if self.hf else np.zeros((0, 0))
+        if self.hf and lo < kb + nb:
+            W[lo - kb:] = self.weights(lo, kb + nb - lo)
+            self.j += kb + nb - lo
+        return self.k0, self.origin, self.hf, self.state, self.X, W
 
     def _flush(self):
         b = self.nbuf
-        if not b or not self.bins.size:
-            self.j += b
-            self.nbuf = 0
+        if not self.hf or not b:
             return
-        k = np.arange(self.j, self.j + b)
-        # angle 2 pi m k / n with the product reduced modulo n (exact integers) for accuracy
-        ph = (np.outer(self.bins, k) % self.n) * (2.0 * np.pi / self.n)
-        W = np.concatenate([np.cos(ph), np.sin(ph)])
-        _accumulate(self.X, W, self.buf[:b].reshape(b, -1))
+        if self.bins.size:
+            W = self.weights(self.k0 + self.j, b)
+            if use_numba():
+                _numba_kernels().dft_rows(self.X, W, self.buf[:b])
+            else:
+                for k in range(b):
+                    self.X += W[k] * self.buf[k][:, :, None]
         self.j += b
         self.nbuf = 0
 
     def result(self):
         """Dictionary of metric arrays (see :data:`METRIC_NAMES`)."""
         T = self.T
+        v = self._v
+        shp, shp0 = self.shape, self.shape[:-1]
         out = {
-            "e_rms": np.sqrt(self.sq_e / T),
-            "e_rms_total": np.sqrt(self.sq_e_tot / T),
-            "e_max": self.max_e.copy(),
-            "e_max_total": self.max_e_tot.copy(),
-            "e_iae": self.abs_e.copy(),
-            "e_itae": self.tabs_e.copy(),
-            "e_ise": self.sq_e.copy(),
-            "tau_rms": np.sqrt(self.sq_tau / T),
-            "tau_max": self.max_tau.copy(),
-            "tau_energy": self.sq_tau.copy(),
-            "tau_tv": self.tv / T,
+            "e_rms": np.sqrt(v["sq_e"] / T).reshape(shp),
+            "e_rms_total": np.sqrt(v["sq_e_tot"] / T).reshape(shp0),
+            "e_max": v["max_e"].reshape(shp).copy(),
+            "e_max_total": v["max_e_tot"].reshape(shp0).copy(),
+            "e_iae": v["abs_e"].reshape(shp).copy(),
+            "e_itae": v["tabs_e"].reshape(shp).copy(),
+            "e_ise": v["sq_e"].reshape(shp).copy(),
+            "tau_rms": np.sqrt(v["sq_tau"] / T).reshape(shp),
+            "tau_max": v["max_tau"].reshape(shp).copy(),
+            "tau_energy": v["sq_tau"].reshape(shp).copy(),
+            "tau_tv": (v["tv"] / T).reshape(shp),
         }
         if self.hf:
             self._flush()
             n = self.n
-            total = (self.s2 - self.s1 * self.s1 / n) / n
+            s1, s2 = v["s1"], v["s2"]
+            total = (s2 - s1 * s1 / n) / n
             M = self.bins.size
-            re, im = self.X[:M], self.X[M:]
-            low = (2.0 / (n * n)) * np.sum(re * re + im * im, axis=0).reshape(self.shape)
-            flat = np.sqrt(np.maximum(total, 0.0)) <= 1e-12 * self.max_tau
+            # bins on axis 0, (row, channel) in columns: the reduction order of the time-major accumulator
+            Xc = np.ascontiguousarray(self.X.reshape(self.R * self.C, 2 * M).T)
+            re, im = Xc[:M], Xc[M:]
+            low = (2.0 / (n * n)) * np.sum(re * re + im * im, axis=0).reshape(self.R, self.C)
+            flat = np.sqrt(np.maximum(total, 0.0)) <= 1e-12 * v["max_tau"]
             frac = np.where(flat, 0.0, 1.0 - low / np.where(flat, 1.0, total))
-            out["tau_hf"] = np.clip(frac, 0.0, 1.0)
+            out["tau_hf"] = np.clip(frac, 0.0, 1.0).reshape(shp)
         return out

@@ -13,6 +13,8 @@ numba is optional: without it (or under ``spherectl.set_backend("numpy")``)
 from .loop import FAILURE_CODES, CompiledLoop, compile_loop, simulate_compiled
 from .registry import NotCompilable, Param, Twin, evaluate_twin, register_twin, registered_kernels, twin_for
 from .spec import BlockSpec, LoopSpec, loop_spec
+from .threads import set_threads, thread_limit, threads
 
 __all__ = ["compile_loop", "CompiledLoop", "simulate_compiled", "FAILURE_CODES", "NotCompilable", "Twin", "Param",
-           "register_twin", "twin_for", "registered_kernels", "evaluate_twin", "LoopSpec", "BlockSpec", "loop_spec"]
+           "register_twin", "twin_for", "registered_kernels", "evaluate_twin", "LoopSpec", "BlockSpec", "loop_spec",
+           "threads", "set_threads", "thread_limit"]

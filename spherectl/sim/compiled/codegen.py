@@ -49,7 +49,8 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba", __name__}
+    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba",
+            "spherectl.sim.metrics_kernels", __name__}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:
@@ -57,6 +58,11 @@ def _fingerprint(spec):
     h = hashlib.sha1()
     for m in sorted(mods):
         path = getattr(sys.modules.get(m), "__file__", None)
+        if path is None:  # not imported yet: the same file, found without importing it
+            try:
+                path = getattr(importlib.util.find_spec(m), "origin", None)
+            except (ImportError, ValueError):
+                path = None
         h.update(m.encode())
         if path and os.path.exists(path):
             with open(path, "rb") as f:
@@ -83,10 +89,12 @@ def step_source(spec, parallel):
             args.append(f"M{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
+    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft"]
     L += ["", f"@numba.njit(cache=True, parallel={bool(parallel)}, nogil=True)",
-          "def run(tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin" + "".join(", " + a for a in args) + "):",
-          "    N = x.shape[0]", "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
-          "    E0 = np.empty(0)"]
+          "def run(r0, r1, tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin,",
+          "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW" + "".join(", " + a for a in args) + "):",
+          "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
+          "    MC = mcols.shape[0] // 2", "    E0 = np.empty(0)"]
     # shared sources (unbatched time-only blocks): once per time point, for every row
     for b, blk in enumerate(spec.blocks):
         if blk.shared:
@@ -101,8 +109,10 @@ def step_source(spec, parallel):
             ny_b = blk.ys[1] - blk.ys[0]
             L += [f"    S{b} = np.empty((nb, {ny_b}))", "    for j in range(nb):",
                   f"        out{b}(tb[j], E0, E0, S{b}[j]" + "".join(", " + p for p in ps) + ")"]
-    L += [f"    for r in {rng}(N):",
+    L += [f"    for r in {rng}(r0, r1):",
           f"        xr = np.empty({NX})", f"        xn = np.empty({NX})", f"        Y = np.zeros({NY})",
+          "        me = np.empty(MC)", "        mtau = np.empty(MC)", "        MD = np.empty((nb if mon else 0, MC))",
+          "        mj0 = -1", "        mj1 = 0",
           f"        for i in range({NX}):", "            xr[i] = x[r, i]"]
     I = " " * 8
     call = {}
@@ -163,6 +173,11 @@ def step_source(spec, parallel):
     L += [f"{J}for i in range({NY}):", f"{J}    if not np.isfinite(Y[i]):", f"{J}        c = 4",
           f"{J}if c != 0:", f"{J}    kf = j", f"{J}    break",
           f"{J}for q in range(m):", f"{J}    Yrec[r, j, q] = Y[cols[q]]",
+          # metrics of Y_k, accumulated in the row's state (spherectl.sim.metrics_kernels)
+          f"{J}if mon and kb + j >= mk0:", f"{J}    for q in range(MC):", f"{J}        me[q] = Y[mcols[q]]",
+          f"{J}        mtau[q] = Y[mcols[MC + q]]",
+          f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
+          f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]
@@ -172,6 +187,7 @@ def step_source(spec, parallel):
           f"{I}if c != 0:", f"{I}    for jj in range(kf, nb):", f"{I}        for q in range(m):",
           f"{I}            Yrec[r, jj, q] = np.nan",
           f"{I}        if rx:", f"{I}            for i in range({NX}):", f"{I}                Xrec[r, jj, i] = np.nan",
+          f"{I}if mon and mhf and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
           f"{I}code[r] = c", f"{I}kfail[r] = kf if c != 0 else -1",
           f"{I}for i in range({NX}):", f"{I}    x[r, i] = xr[i]", ""]
     return "\n".join(L)

@@ -5,6 +5,7 @@ import numpy as np
 
 from ..._backend import numba_available, use_numba
 from .registry import NotCompilable
+from .threads import run_rows
 
 __all__ = ["compile_loop", "CompiledLoop", "simulate_compiled", "FAILURE_CODES"]
 
@@ -49,8 +50,8 @@ class CompiledLoop:
         self._args = {}
         from .codegen import compiled_step
 
-        self._serial = compiled_step(spec, parallel=False)
-        self._parallel = None
+        # one compiled variant for every N: rows are split over threads (see threads()), not prange
+        self._step = compiled_step(spec, parallel=False)
 
     @property
     def nx(self):
@@ -79,21 +80,7 @@ class CompiledLoop:
             self._args = {N: tuple(args)}  # keep one batch size (memory)
         return self._args[N]
 
-    def _runner(self, N):
-        if N == 1:
-            return self._serial
-        if self._parallel is None:
-            import numba
-
-            if numba.config.NUMBA_NUM_THREADS < 2:
-                self._parallel = self._serial
-            else:
-                from .codegen import compiled_step
-
-                self._parallel = compiled_step(self.spec, parallel=True)
-        return self._parallel
-
-    def run_block(self, t_block, x, out_cols, *, last=False, states=None):
+    def run_block(self, t_block, x, out_cols, *, last=False, states=None, metrics=None, metric_cols=None, k0=0):
         """Run the steps at the times ``t_block`` on every row of ``x``.
 
         Step ``k`` (python-control's sampled semantics): checks on ``x_k``,
@@ -115,6 +102,11 @@ class CompiledLoop:
         states : ndarray (N, nb, nx), optional
             Filled with the states ``x_k`` at every step of the block (NaN
             from a row's failure on); C-contiguous float64.
+        metrics : StreamingMetrics, optional
+            Metrics of ``N`` rows, accumulated inside the step from the
+            columns ``metric_cols`` of ``Y`` (``e`` then ``tau``, ``C`` each);
+            ``k0``: index of ``t_block[0]`` in ``metrics.t``. A failing row's
+            metrics are meaningless (the caller discards them).
 
         Returns
         -------
@@ -158,9 +150,20 @@ class CompiledLoop:
                 raise ValueError(f"states must be a C-contiguous float64 array of shape {(N, nb, self.nx)}")
         code = np.zeros(N, np.int8)
         kfail = np.full(N, -1, np.int64)
+        if metrics is not None:
+            mcols = np.ascontiguousarray(metric_cols, dtype=np.int64)
+            if metrics.R != N or mcols.shape != (2 * metrics.C,):
+                raise ValueError(f"metrics must be for {N} rows with 2 x {metrics.C} metric_cols, got "
+                                 f"{metrics.R} rows and {mcols.shape}")
+            mk0, origin, hf, MS, MX, MW = metrics.compiled_args(int(k0), nb)
+            mon, mt = True, metrics.t
+        else:
+            mon, mcols, mk0, origin, hf, mt = False, _NO_COLS, 0, 0.0, False, _NO_T
+            MS, MX, MW = _NO_S, _NO_X, _NO_W
         if nb:
-            self._runner(N)(tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
-                            *args)
+            fixed = (tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
+                     mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW) + args
+            run_rows(self._step, N, fixed)
         return Yrec, code, kfail
 
     def source(self, parallel=False):
@@ -176,6 +179,13 @@ class CompiledLoop:
             return None if fl.output_matrix is not None else np.asarray(fl.output_cols, np.int64)
         sel = fl._select
         return None if sel is None else np.arange(self.ny)[sel]
+
+
+_NO_COLS = np.zeros(0, np.int64)
+_NO_T = np.zeros(1)
+_NO_S = np.zeros((0, 0))
+_NO_X = np.zeros((0, 0, 0))
+_NO_W = np.zeros((0, 0))
 
 
 def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):

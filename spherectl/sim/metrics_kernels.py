@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["FIELDS", "SCALARS", "row_width", "sample", "dft", "dft_rows", "tile", "block"]
+__all__ = ["FIELDS", "SCALARS", "row_width", "sample", "dft", "dft_rows", "tile", "gather", "block"]
 
 from .metrics_stream import ROW_FIELDS as FIELDS, ROW_SCALARS as SCALARS  # noqa: E402
 
@@ -87,14 +87,29 @@ def sample(s, e, tau, C, t, k, origin, hf, d):
 
 @_jit
 def dft(X, W, D, j0, j1):
-    """``X[c, m] += W[j, m] D[j, c]`` for ``j = j0 .. j1 - 1`` in that order (one row; ``X``: ``(C, 2M)``)."""
+    """``X[c, m] += W[j, m] D[j, c]`` for ``j = j0 .. j1 - 1`` in that order (one row; ``X``: ``(C, 2M)``).
+
+    Four samples per pass over ``X`` (``((X + a0) + a1) + a2) + a3``: the sequential order, bit for bit,
+    with a quarter of the loads and stores of ``X``); vectorised over ``m``.
+    """
     C = X.shape[0]
     M2 = X.shape[1]
-    for j in range(j0, j1):
+    j = j0
+    while j + 4 <= j1:
+        for c in range(C):
+            d0 = D[j, c]
+            d1 = D[j + 1, c]
+            d2 = D[j + 2, c]
+            d3 = D[j + 3, c]
+            for m in range(M2):
+                X[c, m] = (((X[c, m] + W[j, m] * d0) + W[j + 1, m] * d1) + W[j + 2, m] * d2) + W[j + 3, m] * d3
+        j += 4
+    while j < j1:
         for c in range(C):
             dc = D[j, c]
             for m in range(M2):
                 X[c, m] += W[j, m] * dc
+        j += 1
 
 
 @_jit
@@ -134,3 +149,23 @@ def dft_rows(X, W, D):
     """:func:`dft` of every row: ``X`` ``(R, C, 2M)``, ``W`` ``(nb, 2M)``, ``D`` ``(nb, R, C)``."""
     for r in range(X.shape[0]):
         dft(X[r], W, D[:, r], 0, D.shape[0])
+
+
+@_jit
+def gather(X, cos_tab, sin_tab, b0, kk, d):
+    """One sample's DFT terms, weights read from the tables (the values of :func:`tile`, same order):
+    ``X[c, m] += cos(2 pi (b0 + m) kk / n) d[c]``, ``X[c, M + m] += sin(...) d[c]``."""
+    C = X.shape[0]
+    M = X.shape[1] // 2
+    n = cos_tab.shape[0]
+    kk = kk % n
+    idx = (b0 * kk) % n
+    for m in range(M):
+        cw = cos_tab[idx]
+        sw = sin_tab[idx]
+        for c in range(C):
+            X[c, m] += cw * d[c]
+            X[c, M + m] += sw * d[c]
+        idx += kk
+        if idx >= n:
+            idx -= n

@@ -218,19 +218,19 @@ class StreamingMetrics:
             for j in range(skip, nb):
                 self.update(k0 + j, e[..., j, :], tau[..., j, :])
             return
-        _, origin, hf, S, X, W = self.compiled_args(k0 + skip, nb - skip)
+        _, origin, hf, S, X, W = self.compiled_args(k0 + skip, nb - skip)[:6]
         E = e.reshape((self.R,) + e.shape[-2:])[:, skip:]
         TAU = tau.reshape((self.R,) + tau.shape[-2:])[:, skip:]
         _numba_kernels().block(E, TAU, self.t, k0 + skip, origin, hf, S, X, W)
 
-    def weights(self, k, nb):
+    def weights(self, k, nb, out=None):
         """DFT weights ``(nb, 2 M)`` of the samples ``k .. k + nb - 1`` (all at or after the window start).
 
         Row ``j``: ``cos(2 pi m kk / n)`` for the bins ``m``, then ``sin``, with ``kk = k + j - k0`` the
         index of the sample in the window, taken from :func:`dft_tables` (no trigonometry per call).
         """
         M = self.bins.size
-        W = np.empty((nb, 2 * M))
+        W = np.empty((nb, 2 * M)) if out is None else out
         if not M:
             return W
         cos_tab, sin_tab = dft_tables(self.n)
@@ -241,18 +241,29 @@ class StreamingMetrics:
             W[:, :M], W[:, M:] = cos_tab[idx], sin_tab[idx]
         return W
 
-    def compiled_args(self, kb, nb):
+    def compiled_args(self, kb, nb, tile=True):
         """The metric arguments of a compiled pass over the samples ``kb .. kb + nb - 1`` (each row once):
-        ``(k0, origin, hf, state, X, W)``, ``W`` the block's DFT weights (rows before the window
-        start unused); ``state`` and ``X`` are updated in place by the pass
-        (:func:`spherectl.sim.metrics_kernels.block`, or the compiled loop step)."""
+        ``(k0, origin, hf, state, X, W, cos_tab, sin_tab, b0)``; ``state`` and ``X`` are updated in place
+        by the pass (:func:`spherectl.sim.metrics_kernels.block`, or the compiled loop step).
+
+        ``tile``: ``W`` holds the block's DFT weights, one tile shared by every row (rows before the
+        window start unused); else ``W`` is empty and each sample reads its weights from the tables
+        (``cos_tab``, ``sin_tab``; first bin ``b0``): cheaper for a few rows. The same values either way.
+        """
         self._flush()
+        M = self.bins.size
         lo = max(kb, self.k0)
-        W = np.zeros((nb, 2 * self.bins.size)) if self.hf else np.zeros((0, 0))
+        if self.hf:
+            cos_tab, sin_tab = dft_tables(self.n)
+        else:
+            cos_tab = sin_tab = np.zeros(1)
+        b0 = int(self.bins[0]) if M else 1
+        W = np.empty((nb if tile else 0, 2 * M)) if self.hf else np.zeros((0, 0))
         if self.hf and lo < kb + nb:
-            W[lo - kb:] = self.weights(lo, kb + nb - lo)
+            if tile:
+                self.weights(lo, kb + nb - lo, out=W[lo - kb:])
             self.j += kb + nb - lo
-        return self.k0, self.origin, self.hf, self.state, self.X, W
+        return self.k0, self.origin, self.hf, self.state, self.X, W, cos_tab, sin_tab, b0
 
     def _flush(self):
         b = self.nbuf

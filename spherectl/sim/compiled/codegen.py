@@ -89,12 +89,12 @@ def step_source(spec, parallel):
             args.append(f"M{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
-    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft"]
+    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather"]
     L += ["", f"@numba.njit(cache=True, parallel={bool(parallel)}, nogil=True)",
           "def run(r0, r1, tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin,",
-          "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW" + "".join(", " + a for a in args) + "):",
+          "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW, MCOS, MSIN, mb0" + "".join(", " + a for a in args) + "):",
           "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
-          "    MC = mcols.shape[0] // 2", "    E0 = np.empty(0)"]
+          "    MC = mcols.shape[0] // 2", "    mtile = MW.shape[0] > 0", "    E0 = np.empty(0)"]
     # shared sources (unbatched time-only blocks): once per time point, for every row
     for b, blk in enumerate(spec.blocks):
         if blk.shared:
@@ -178,6 +178,7 @@ def step_source(spec, parallel):
           f"{J}        mtau[q] = Y[mcols[MC + q]]",
           f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
           f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
+          f"{J}    if mhf and mtile == 0:", f"{J}        mgather(MX[r], MCOS, MSIN, mb0, kb + j - mk0, MD[j])",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]
@@ -187,7 +188,7 @@ def step_source(spec, parallel):
           f"{I}if c != 0:", f"{I}    for jj in range(kf, nb):", f"{I}        for q in range(m):",
           f"{I}            Yrec[r, jj, q] = np.nan",
           f"{I}        if rx:", f"{I}            for i in range({NX}):", f"{I}                Xrec[r, jj, i] = np.nan",
-          f"{I}if mon and mhf and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
+          f"{I}if mon and mhf and mtile and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
           f"{I}code[r] = c", f"{I}kfail[r] = kf if c != 0 else -1",
           f"{I}for i in range({NX}):", f"{I}    x[r, i] = xr[i]", ""]
     return "\n".join(L)

@@ -155,14 +155,15 @@ class CompiledLoop:
             if metrics.R != N or mcols.shape != (2 * metrics.C,):
                 raise ValueError(f"metrics must be for {N} rows with 2 x {metrics.C} metric_cols, got "
                                  f"{metrics.R} rows and {mcols.shape}")
-            mk0, origin, hf, MS, MX, MW = metrics.compiled_args(int(k0), nb)
+            # a tile of DFT weights shared by the rows pays off for many rows; a few read the tables
+            mk0, origin, hf, MS, MX, MW, MCOS, MSIN, mb0 = metrics.compiled_args(int(k0), nb, tile=N >= TILE_ROWS)
             mon, mt = True, metrics.t
         else:
-            mon, mcols, mk0, origin, hf, mt = False, _NO_COLS, 0, 0.0, False, _NO_T
-            MS, MX, MW = _NO_S, _NO_X, _NO_W
+            mon, mcols, mk0, origin, hf, mt, mb0 = False, _NO_COLS, 0, 0.0, False, _NO_T, 1
+            MS, MX, MW, MCOS, MSIN = _NO_S, _NO_X, _NO_W, _NO_T, _NO_T
         if nb:
             fixed = (tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
-                     mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW) + args
+                     mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW, MCOS, MSIN, int(mb0)) + args
             run_rows(self._step, N, fixed)
         return Yrec, code, kfail
 
@@ -181,6 +182,8 @@ class CompiledLoop:
         return None if sel is None else np.arange(self.ny)[sel]
 
 
+#: Rows from which a block's DFT weights are built once as a tile (fewer rows read them from the tables).
+TILE_ROWS = 64
 _NO_COLS = np.zeros(0, np.int64)
 _NO_T = np.zeros(1)
 _NO_S = np.zeros((0, 0))

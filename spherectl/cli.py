@@ -159,6 +159,9 @@ def build_parser():
     f.add_argument("--force", action="store_true", help="export: overwrite an existing file")
     f.set_defaults(parser=f)
     add_tune_command(sub)  # `spherectl tune` (issue 11): parser and handler live in spherectl/tuning/cli.py
+    from .sim.compiled.warmup import add_warmup_command
+
+    add_warmup_command(sub)  # `spherectl warmup` (issue 26): in spherectl/sim/compiled/warmup.py
     return p
 
 

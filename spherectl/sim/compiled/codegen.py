@@ -19,8 +19,11 @@ Rows are independent, so the same code serves one scenario or ``N`` (a
 The source is written to a cache directory named by its hash and imported
 from there, so ``numba.njit(cache=True)`` keeps the machine code on disk:
 a second process (or a second loop of the same structure) does not recompile.
-Directory: ``$SPHERECTL_CACHE_DIR`` or ``~/.cache/spherectl/compiled``
-(a temporary directory when neither is writable).
+Directory: ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``,
+else ``~/.cache/spherectl/compiled`` (a temporary directory when none is
+writable); see :func:`cache_dir`. Delete it to clear the cache. A compile
+(rather than a load from the cache) is announced once per process
+(:func:`announce_compile`).
 """
 from __future__ import annotations
 
@@ -31,7 +34,7 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["step_source", "compiled_step", "cache_dir"]
+__all__ = ["step_source", "compiled_step", "cache_dir", "cache_dirs", "announce_compile", "COMPILE_MESSAGE"]
 
 _DT = {"<f8": "np.float64", "<i8": "np.int64", "|b1": "np.bool_", "<u8": "np.uint64"}
 _COMPILED: dict = {}
@@ -194,14 +197,29 @@ def step_source(spec, parallel):
     return "\n".join(L)
 
 
+def cache_dirs():
+    """Candidate directories of the compiled-step cache, in order of preference.
+
+    ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``, else
+    ``~/.cache/spherectl/compiled``; a temporary directory when none is writable.
+    """
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    home = os.path.join(os.path.expanduser("~"), ".cache")
+    return [d for d in (os.environ.get("SPHERECTL_CACHE_DIR"),
+                        os.path.join(xdg, "spherectl", "compiled") if xdg else None,
+                        os.path.join(home, "spherectl", "compiled"),
+                        os.path.join(tempfile.gettempdir(),
+                                     f"spherectl-compiled-{os.getuid() if hasattr(os, 'getuid') else 0}")) if d]
+
+
 def cache_dir():
-    """Directory of generated step modules (created on first use)."""
-    cands = [os.environ.get("SPHERECTL_CACHE_DIR"), os.path.join(os.path.expanduser("~"), ".cache", "spherectl",
-                                                                   "compiled"),
-             os.path.join(tempfile.gettempdir(), f"spherectl-compiled-{os.getuid() if hasattr(os, 'getuid') else 0}")]
-    for d in cands:
-        if not d:
-            continue
+    """Directory of generated step modules and their machine code (created on first use).
+
+    The first writable of :func:`cache_dirs`. To clear the cache, delete this
+    directory (``spherectl warmup --clear`` does, then rebuilds): the steps are
+    regenerated and recompiled on their next use.
+    """
+    for d in cache_dirs():
         try:
             os.makedirs(d, exist_ok=True)
             if os.access(d, os.W_OK):
@@ -209,6 +227,42 @@ def cache_dir():
         except OSError:
             continue
     raise OSError("no writable cache directory for compiled loops; set SPHERECTL_CACHE_DIR")
+
+
+def _has_machine_code(path, name):
+    """Whether numba's on-disk cache holds machine code of the module ``name`` at ``path`` (an index file)."""
+    dirs = [os.path.join(os.path.dirname(path), "__pycache__")]
+    ncd = os.environ.get("NUMBA_CACHE_DIR")
+    if ncd:
+        dirs.append(ncd)
+    for d in dirs:
+        try:
+            for root, _, files in os.walk(d):
+                if any(f.startswith(name + ".") and f.endswith(".nbi") for f in files):
+                    return True
+        except OSError:
+            continue
+    return False
+
+
+#: Message announced (once per process) before a loop step is compiled rather than loaded from the cache.
+COMPILE_MESSAGE = "spherectl: compiling the loop steps (first run only; `spherectl warmup` builds them ahead) ..."
+_ANNOUNCED = []
+
+
+def announce_compile():
+    """Say (once per process) that loop steps are being compiled: on the ``spherectl`` logger (INFO), and
+    on stderr unless that logger has a handler of its own (a first compile takes seconds; it should not
+    look like a hang)."""
+    if _ANNOUNCED:
+        return
+    _ANNOUNCED.append(True)
+    import logging
+
+    log = logging.getLogger("spherectl")
+    log.info(COMPILE_MESSAGE)
+    if not log.handlers:  # nobody listens to spherectl's own logger: one line on stderr
+        print(COMPILE_MESSAGE, file=sys.stderr, flush=True)
 
 
 _IMPORT_LOCK = threading.RLock()
@@ -235,6 +289,8 @@ def compiled_step(spec, parallel):
             return fn
         mod = sys.modules.get(name)
         if mod is None:
+            if not _has_machine_code(path, name):
+                announce_compile()
             sp = importlib.util.spec_from_file_location(name, path)
             mod = importlib.util.module_from_spec(sp)
             sp.loader.exec_module(mod)

@@ -198,13 +198,37 @@ def scenario_columns(scenarios):
 
 # ---------------------------------------------------------------- chunk runner
 
-def _chunk_columns(loop, T, scen, batch_kw, backend):
-    """Run one chunk (in-process or on a Dask worker); returns the metric/status columns."""
-    if isinstance(loop, (bytes, bytearray)):
+_LOOPS = {}  # sha256 of pickled loop bytes -> loop (a Dask worker unpickles a study's loop once, not per chunk)
+
+
+def _unpickled(payload):
+    key = hashlib.sha256(payload).hexdigest()
+    loop = _LOOPS.get(key)
+    if loop is None:
         import cloudpickle
 
-        loop = cloudpickle.loads(loop)
-    with _numba_plant.backend(backend):
+        loop = _LOOPS[key] = cloudpickle.loads(payload)
+        while len(_LOOPS) > 4:
+            _LOOPS.pop(next(iter(_LOOPS)))
+    return loop
+
+
+def _chunk_columns(loop, T, scen, batch_kw, backend, threads=None):
+    """Run one chunk (in-process or on a Dask worker); returns the metric/status columns.
+
+    ``threads``: compute threads of the compiled step (a Dask task passes 1: the worker's
+    ``threads_per_worker`` task threads are its compute threads; see :mod:`spherectl.sim.compiled.threads`).
+    """
+    import contextlib
+
+    if isinstance(loop, (bytes, bytearray)):
+        loop = _unpickled(bytes(loop))
+    limit = contextlib.nullcontext()
+    if threads is not None:
+        from .compiled.threads import thread_limit
+
+        limit = thread_limit(threads)
+    with _numba_plant.backend(backend), limit:
         res = run_batch(loop, T, scen, keep=False, progress=False, **batch_kw)
     cols = {"status": res.status, "reason": res.reason, "t_fail": res.t_fail}
     cols.update(res.metrics)
@@ -346,8 +370,11 @@ def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, s
                 client = own_client = Client(scheduler)
             import cloudpickle
 
-            payload = client.scatter(cloudpickle.dumps(loop), broadcast=True)
-            futs = {client.submit(_chunk_columns, payload, T, chunks[c][0], chunks[c][1], backend, pure=False): c
+            # hash=False: a fresh key per study. A content-derived key is reused by the next study on the
+            # same client while the scheduler is still releasing it (the first study's future was dropped),
+            # and the workers then lose the data: "Could not find data ['bytes-...']", FutureCancelledError.
+            payload = client.scatter(cloudpickle.dumps(loop), broadcast=True, hash=False)
+            futs = {client.submit(_chunk_columns, payload, T, chunks[c][0], chunks[c][1], backend, 1, pure=False): c
                     for c in todo}
             for fut in as_completed(futs):
                 done(futs[fut], fut.result())

@@ -19,8 +19,11 @@ Rows are independent, so the same code serves one scenario or ``N`` (a
 The source is written to a cache directory named by its hash and imported
 from there, so ``numba.njit(cache=True)`` keeps the machine code on disk:
 a second process (or a second loop of the same structure) does not recompile.
-Directory: ``$SPHERECTL_CACHE_DIR`` or ``~/.cache/spherectl/compiled``
-(a temporary directory when neither is writable).
+Directory: ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``,
+else ``~/.cache/spherectl/compiled`` (a temporary directory when none is
+writable); see :func:`cache_dir`. Delete it to clear the cache. A compile
+(rather than a load from the cache) is announced once per process
+(:func:`announce_compile`).
 """
 from __future__ import annotations
 
@@ -31,7 +34,7 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["step_source", "compiled_step", "cache_dir"]
+__all__ = ["step_source", "compiled_step", "cache_dir", "cache_dirs", "announce_compile", "COMPILE_MESSAGE"]
 
 _DT = {"<f8": "np.float64", "<i8": "np.int64", "|b1": "np.bool_", "<u8": "np.uint64"}
 _COMPILED: dict = {}
@@ -49,7 +52,8 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba", __name__}
+    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba",
+            "spherectl.sim.metrics_kernels", __name__}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:
@@ -57,6 +61,11 @@ def _fingerprint(spec):
     h = hashlib.sha1()
     for m in sorted(mods):
         path = getattr(sys.modules.get(m), "__file__", None)
+        if path is None:  # not imported yet: the same file, found without importing it
+            try:
+                path = getattr(importlib.util.find_spec(m), "origin", None)
+            except (ImportError, ValueError):
+                path = None
         h.update(m.encode())
         if path and os.path.exists(path):
             with open(path, "rb") as f:
@@ -83,10 +92,12 @@ def step_source(spec, parallel):
             args.append(f"M{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
+    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather"]
     L += ["", f"@numba.njit(cache=True, parallel={bool(parallel)}, nogil=True)",
-          "def run(tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin" + "".join(", " + a for a in args) + "):",
-          "    N = x.shape[0]", "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
-          "    E0 = np.empty(0)"]
+          "def run(r0, r1, tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin,",
+          "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW, MCOS, MSIN, mb0" + "".join(", " + a for a in args) + "):",
+          "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
+          "    MC = mcols.shape[0] // 2", "    mtile = MW.shape[0] > 0", "    E0 = np.empty(0)"]
     # shared sources (unbatched time-only blocks): once per time point, for every row
     for b, blk in enumerate(spec.blocks):
         if blk.shared:
@@ -101,8 +112,10 @@ def step_source(spec, parallel):
             ny_b = blk.ys[1] - blk.ys[0]
             L += [f"    S{b} = np.empty((nb, {ny_b}))", "    for j in range(nb):",
                   f"        out{b}(tb[j], E0, E0, S{b}[j]" + "".join(", " + p for p in ps) + ")"]
-    L += [f"    for r in {rng}(N):",
+    L += [f"    for r in {rng}(r0, r1):",
           f"        xr = np.empty({NX})", f"        xn = np.empty({NX})", f"        Y = np.zeros({NY})",
+          "        me = np.empty(MC)", "        mtau = np.empty(MC)", "        MD = np.empty((nb if mon else 0, MC))",
+          "        mj0 = -1", "        mj1 = 0",
           f"        for i in range({NX}):", "            xr[i] = x[r, i]"]
     I = " " * 8
     call = {}
@@ -163,6 +176,12 @@ def step_source(spec, parallel):
     L += [f"{J}for i in range({NY}):", f"{J}    if not np.isfinite(Y[i]):", f"{J}        c = 4",
           f"{J}if c != 0:", f"{J}    kf = j", f"{J}    break",
           f"{J}for q in range(m):", f"{J}    Yrec[r, j, q] = Y[cols[q]]",
+          # metrics of Y_k, accumulated in the row's state (spherectl.sim.metrics_kernels)
+          f"{J}if mon and kb + j >= mk0:", f"{J}    for q in range(MC):", f"{J}        me[q] = Y[mcols[q]]",
+          f"{J}        mtau[q] = Y[mcols[MC + q]]",
+          f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
+          f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
+          f"{J}    if mhf and mtile == 0:", f"{J}        mgather(MX[r], MCOS, MSIN, mb0, kb + j - mk0, MD[j])",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]
@@ -172,19 +191,35 @@ def step_source(spec, parallel):
           f"{I}if c != 0:", f"{I}    for jj in range(kf, nb):", f"{I}        for q in range(m):",
           f"{I}            Yrec[r, jj, q] = np.nan",
           f"{I}        if rx:", f"{I}            for i in range({NX}):", f"{I}                Xrec[r, jj, i] = np.nan",
+          f"{I}if mon and mhf and mtile and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
           f"{I}code[r] = c", f"{I}kfail[r] = kf if c != 0 else -1",
           f"{I}for i in range({NX}):", f"{I}    x[r, i] = xr[i]", ""]
     return "\n".join(L)
 
 
+def cache_dirs():
+    """Candidate directories of the compiled-step cache, in order of preference.
+
+    ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``, else
+    ``~/.cache/spherectl/compiled``; a temporary directory when none is writable.
+    """
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    home = os.path.join(os.path.expanduser("~"), ".cache")
+    return [d for d in (os.environ.get("SPHERECTL_CACHE_DIR"),
+                        os.path.join(xdg, "spherectl", "compiled") if xdg else None,
+                        os.path.join(home, "spherectl", "compiled"),
+                        os.path.join(tempfile.gettempdir(),
+                                     f"spherectl-compiled-{os.getuid() if hasattr(os, 'getuid') else 0}")) if d]
+
+
 def cache_dir():
-    """Directory of generated step modules (created on first use)."""
-    cands = [os.environ.get("SPHERECTL_CACHE_DIR"), os.path.join(os.path.expanduser("~"), ".cache", "spherectl",
-                                                                   "compiled"),
-             os.path.join(tempfile.gettempdir(), f"spherectl-compiled-{os.getuid() if hasattr(os, 'getuid') else 0}")]
-    for d in cands:
-        if not d:
-            continue
+    """Directory of generated step modules and their machine code (created on first use).
+
+    The first writable of :func:`cache_dirs`. To clear the cache, delete this
+    directory (``spherectl warmup --clear`` does, then rebuilds): the steps are
+    regenerated and recompiled on their next use.
+    """
+    for d in cache_dirs():
         try:
             os.makedirs(d, exist_ok=True)
             if os.access(d, os.W_OK):
@@ -192,6 +227,42 @@ def cache_dir():
         except OSError:
             continue
     raise OSError("no writable cache directory for compiled loops; set SPHERECTL_CACHE_DIR")
+
+
+def _has_machine_code(path, name):
+    """Whether numba's on-disk cache holds machine code of the module ``name`` at ``path`` (an index file)."""
+    dirs = [os.path.join(os.path.dirname(path), "__pycache__")]
+    ncd = os.environ.get("NUMBA_CACHE_DIR")
+    if ncd:
+        dirs.append(ncd)
+    for d in dirs:
+        try:
+            for root, _, files in os.walk(d):
+                if any(f.startswith(name + ".") and f.endswith(".nbi") for f in files):
+                    return True
+        except OSError:
+            continue
+    return False
+
+
+#: Message announced (once per process) before a loop step is compiled rather than loaded from the cache.
+COMPILE_MESSAGE = "spherectl: compiling the loop steps (first run only; `spherectl warmup` builds them ahead) ..."
+_ANNOUNCED = []
+
+
+def announce_compile():
+    """Say (once per process) that loop steps are being compiled: on the ``spherectl`` logger (INFO), and
+    on stderr unless that logger has a handler of its own (a first compile takes seconds; it should not
+    look like a hang)."""
+    if _ANNOUNCED:
+        return
+    _ANNOUNCED.append(True)
+    import logging
+
+    log = logging.getLogger("spherectl")
+    log.info(COMPILE_MESSAGE)
+    if not log.handlers:  # nobody listens to spherectl's own logger: one line on stderr
+        print(COMPILE_MESSAGE, file=sys.stderr, flush=True)
 
 
 _IMPORT_LOCK = threading.RLock()
@@ -218,6 +289,8 @@ def compiled_step(spec, parallel):
             return fn
         mod = sys.modules.get(name)
         if mod is None:
+            if not _has_machine_code(path, name):
+                announce_compile()
             sp = importlib.util.spec_from_file_location(name, path)
             mod = importlib.util.module_from_spec(sp)
             sp.loader.exec_module(mod)

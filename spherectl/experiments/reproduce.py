@@ -1,6 +1,10 @@
 """``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import tempfile
 import time
 from pathlib import Path
 
@@ -12,8 +16,46 @@ from ..motor import MotorParams, inertia_matrix
 from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDAS, actuator_scenarios, claim_verdicts, comparison_scenarios,
                     lambda_limits, table_csv)
 from .provenance import provenance_markdown
+from ._tables import md_table
 
-__all__ = ["reproduce", "lyapunov_evidence"]
+__all__ = ["reproduce", "lyapunov_evidence", "MANIFEST"]
+
+#: Written last into the output folder by a finished :func:`reproduce`: the files of that run.
+MANIFEST = "manifest.json"
+_STAGE_PREFIX = ".reproduce-partial-"
+
+
+def _old_outputs(out):
+    """Files of an earlier run in ``out``: those its manifest lists, else the two a run always writes."""
+    try:
+        listed = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+        names = [n for n in listed if isinstance(n, str) and os.path.basename(n) == n]
+    except (OSError, ValueError, KeyError, TypeError):
+        names = []
+    return list(dict.fromkeys(["report.md", "results.csv", *names]))
+
+
+def _commit(stage, out, names):
+    """Move a finished run from the staging folder ``stage`` into ``out``.
+
+    The old manifest and ``report.md`` go first and the new ``report.md`` and
+    manifest come last, so a folder holding ``report.md`` with a manifest is a
+    complete run, and an interrupted move never leaves an old report beside
+    new figures. Files of the earlier run that this run does not write are
+    removed.
+    """
+    for name in [MANIFEST, *_old_outputs(out)]:
+        if name not in names or name in (MANIFEST, "report.md"):
+            try:
+                (out / name).unlink()
+            except FileNotFoundError:
+                pass
+    for name in sorted(names, key=lambda n: n == "report.md"):
+        os.replace(stage / name, out / name)
+    tmp = out / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps({"complete": True, "files": sorted(names)}, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, out / MANIFEST)
+    shutil.rmtree(stage, ignore_errors=True)
 
 V_BAND = 0.02  # rad/s, see CLAIM_RULES[4]
 
@@ -42,20 +84,22 @@ def lyapunov_evidence(result, band=V_BAND):
             "v_ratio": float(V[-1] / V[0])}
 
 
-def _md_table(rows, cols, fmt=None):
-    fmt = fmt or {}
-    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
-    body = "".join("| " + " | ".join(fmt.get(c, "{}").format(r[c]) for c in cols) + " |\n" for r in rows)
-    return head + body
+_md_table = md_table  # the report's tables (experiments._tables, shared with experiments.realistic)
 
 
-def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned="auto", jobs=1, realistic="auto"):
+def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned=True, jobs=1, realistic="auto"):
     """Run every experiment and write the results.
 
     Parameters
     ----------
     out_dir : str or Path
-        Output folder (created).
+        Output folder (created). The run writes into a hidden staging folder
+        inside it and moves its files into place only when everything has
+        finished, ``report.md`` and :data:`MANIFEST` (the list of the run's
+        files) last; files of an earlier run there are replaced or removed. An
+        interrupted run leaves the earlier results as they were (or, if it is
+        interrupted while moving, no ``report.md``), never a mix that looks
+        complete.
     quick : bool
         Short horizons (1 s), three lambdas and one orientation for the margins, for smoke tests;
         the numbers then are not the published ones.
@@ -63,11 +107,11 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         Progress messages (``print`` by default; pass ``lambda *a: None`` to silence).
     actuator : bool
         Include the coil-current (torque model) experiment.
-    tuned : {"auto", True, False}
-        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode).
-        ``"auto"``: when the compiled loop step can run (numba installed and not switched off); on the
-        NumPy engine it about triples the run time (76 runs of 8 s per preset), so it is then skipped with a
-        message and a report note (pass ``True`` to run it).
+    tuned : {True, False, "auto"}
+        Include the tuned comparison of every preset (:func:`spherectl.tuning.compare`, not in quick mode;
+        76 runs of 8 s per preset). Default ``True``: the complete job. ``"auto"``: only when the compiled
+        loop step can run (numba installed and not switched off), skipped with a message and a report note
+        on the NumPy engine, where it about triples the run time.
     jobs : int or "auto"
         Worker processes (:func:`~spherectl.experiments.reproduce_tasks.run_tasks`): 1 runs everything
         here, in order; ``"auto"`` one per CPU. The numbers do not depend on it.
@@ -83,8 +127,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         ``{"table": [...], "claims": [...], "files": [...], "margins": {...}, "lyapunov": {...},
         "tuned": Table or None}``.
     """
-    from ..analysis.linear import DEFAULT_ORIENTATIONS
-    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
     from . import reproduce_tasks as rt
 
     if tuned not in ("auto", True, False):
@@ -106,13 +148,39 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         realistic = use_numba() and not quick
     if tuned is True and quick:
         log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    final = Path(out_dir)
+    final.mkdir(parents=True, exist_ok=True)
+    for old in final.glob(_STAGE_PREFIX + "*"):  # left by an interrupted run
+        shutil.rmtree(old, ignore_errors=True)
+    # everything is written into a staging folder and moved into place when the run finished (_commit)
+    out = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=final))
+    try:
+        res = _run(out, quick, log, actuator, run_tuned, jobs, realistic)
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    names = list(dict.fromkeys(os.path.relpath(f, out) for f in res["files"]))
+    if any(os.sep in n or n.startswith(".") for n in names):  # pragma: no cover - every task writes into out
+        raise RuntimeError(f"reproduce wrote files outside its output folder's top level: {names}")
+    _commit(out, final, names)
+    res["files"] = [str(final / n) for n in names] + [str(final / MANIFEST)]
+    log(f"wrote {len(names)} files to {final}")
+    return res
+
+
+def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
+    """The experiments of :func:`reproduce`, every file written into ``out``."""
+    from ..analysis.linear import DEFAULT_ORIENTATIONS
+    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
+    from . import reproduce_tasks as rt
+
     T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)
     start = time.perf_counter()
 
     def note(msg):
         log(f"[{time.perf_counter() - start:6.1f}s] {msg}")
+
+    note(_plan_line(quick, run_tuned, actuator, jobs, realistic))
 
     # --- the tasks: independent pieces, each writing its own figures ------------------------------
     tasks = []
@@ -168,6 +236,8 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         else:
             note(f"{key} done")
 
+    note(f"{len(tasks)} tasks on {rt.default_jobs() if jobs == 'auto' else jobs} worker process(es); "
+         "a line per finished task follows")
     got = rt.run_tasks(tasks, jobs, done=done)
     files = [f for r in got.values() if isinstance(r, dict) for f in r.get("files", [])]
 
@@ -222,12 +292,25 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     (out / "report.md").write_text(report + real_md + tuned_md + "\n"
                                    + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
-    note(f"wrote {len(files)} files to {out}")
     return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp,
             "realistic": real_rows}
 
 
 FUZZY_PRESETS = ("proposed", "proposed-adaptive")
+
+
+def _plan_line(quick, run_tuned, actuator, jobs, realistic=False):
+    """The first progress line: what runs, on which engine, and whether loop steps are compiled first."""
+    from .._backend import use_numba
+
+    parts = ["comparison table (6 presets x 4 conditions)", "lambda sweeps", "claim 4 (Lyapunov)", "margins",
+             "FIS"] + (["coil-current limits"] if actuator else []) + (["tuned comparison"] if run_tuned else []) + (["realistic sensing and drive"] if realistic else [])
+    what = ("quick smoke run (1 s horizons): " if quick else "") + ", ".join(parts)
+    if use_numba():
+        engine = "engine: compiled loop step (numba); compiling the loop steps (first run only, then cached)"
+    else:
+        engine = "engine: NumPy (install the 'fast' extra for the compiled loop step)"
+    return f"running {what}; {engine}"
 
 
 def _tuned_section(table, markdown):

@@ -319,13 +319,15 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
-    if method == "c":
-        return _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin)
-    if method in ("auto", "fused") and U is None:
+    if method == "c" and U is not None:
+        raise ValueError("method='c' runs closed loops only (no external inputs U)")
+    if method in ("auto", "fused", "c") and U is None:
         try:
             base = FusedLoop(loop)
             fl = FusedLoop(loop, param_kernels(base, params)) if params else base
         except UnsupportedBlock as exc:
+            if method == "c":
+                raise ValueError(f"method='c' cannot run this loop: {exc}") from None
             reason = str(exc)
     elif method in ("auto", "fused"):
         reason = "the loop has external inputs"
@@ -338,40 +340,24 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
     check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
     if not fl.dt:
+        if method == "c":
+            raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
         return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail, max_evals)
-    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin)
+    compiled = "auto"
+    if method == "c":  # the loop's generated C step (spherectl.codegen) through the same engine
+        from ..codegen import c_loop
+
+        compiled = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
+    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
+                     compiled=compiled)
     Y = fl.outputs_from_columns(res.recorded[0])
     X = res.states[0]
-    how = "compiled" if res.compiled else "fused"
+    how = "c" if method == "c" else ("compiled" if res.compiled else "fused")
     if res.code[0]:
         return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
                      signal=res.signal[0], method=how, exc=res.exception)
     return _response(loop, t, Y, X, method=how)
 
-
-def _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin):
-    """``method="c"``: the engine on the loop's generated C step (spherectl.codegen)."""
-    from ..codegen import c_loop
-
-    if U is not None:
-        raise ValueError("method='c' runs closed loops only (no external inputs U)")
-    base = FusedLoop(loop)
-    fl = FusedLoop(loop, param_kernels(base, params)) if params else base
-    if not fl.dt:
-        raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
-    cl = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
-    kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
-    X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
-    check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
-    check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
-    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
-                     compiled=cl)
-    Y = fl.outputs_from_columns(res.recorded[0])
-    X = res.states[0]
-    if res.code[0]:
-        return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
-                     signal=res.signal[0], method="c", exc=res.exception)
-    return _response(loop, t, Y, X, method="c")
 
 
 def _check_max_step(max_step):

@@ -52,8 +52,14 @@ def _pwl(x, IN, t, off_xs, off_ys, off_sa, off_sb, nk, off_flag):
 
 
 @_njit
-def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg):
-    """Aggregated value and slope at ym over the active sets."""
+def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg, ptr):
+    """Aggregated value and slope at ym over the active sets.
+
+    ``ptr[q]``: knot index of active set ``q`` found at the previous (smaller or equal) ``ym`` of this
+    sweep (0 at its start); the search resumes there, so a sweep over sorted points costs
+    ``O(points + knots)`` per set instead of ``O(points x knots)``, with the same index as a search from 0
+    (knots ascend; ``ym`` does not decrease within a sweep).
+    """
     o_xs = 1
     o_sa = 1 + Kout
     o_sb = o_sa + Kout + 1
@@ -63,9 +69,10 @@ def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg):
     for q in range(na):
         k = sett[q]
         nk = int(OUT[k, 0])
-        j = 0
+        j = int(ptr[q])
         while j < nk and ym >= OUT[k, o_xs + j]:
             j += 1
+        ptr[q] = j
         b = OUT[k, o_sb + j]
         mu = OUT[k, o_sa + j] + b * ym
         c = lev[q]
@@ -225,11 +232,14 @@ def _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, p
         _isort(cand, nc)
         npc = nc - 1
         agg_eval = 0 if agg == 0 else 1
+        ptr = levs  # free once lev/sett are known: the sweep's knot pointers (small integers, exact as floats)
+        for q in range(na):
+            ptr[q] = 0.0
         for i in range(npc):
             t0 = cand[i]
             h = cand[i + 1] - t0
             ym = t0 + 0.5 * h
-            v, sl = _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg_eval)
+            v, sl = _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg_eval, ptr)
             pt0[i] = t0
             ph[i] = h
             pym[i] = ym

@@ -11,14 +11,43 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from ._validation import check_dt
+from ._validation import check_dt, check_name
 from .controllers import Controller, torque_saturation
 
-__all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop"]
+__all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop", "sample_time"]
+
+
+def _unspecified(dt):
+    """python-control's ``dt=True`` ("discrete, period unspecified"), told apart from ``dt == 1``."""
+    return dt is True or isinstance(dt, np.bool_) and bool(dt)
 
 
 def _dt_of(sys):
-    return 0.0 if sys.dt in (0, None) else (True if sys.dt is True else float(sys.dt))
+    dt = sys.dt
+    if _unspecified(dt):
+        return True
+    return 0.0 if dt is None or dt == 0 else float(dt)
+
+
+def sample_time(sys):
+    """Sample time of a python-control system in seconds: ``0.0`` when it is continuous.
+
+    ``dt = 0`` and ``dt = None`` are continuous; python-control's ``dt=True``
+    (discrete with an unspecified period, which no spherectl kernel can step)
+    also gives ``0.0``. Every other value is the period: ``dt = 1.0`` is a
+    loop sampled once a second, although ``1.0 == True`` in Python (a test
+    ``dt in (0, None, True)`` would take it for continuous).
+
+    Examples
+    --------
+    >>> import numpy as np, spherectl as sc
+    >>> sample_time(sc.spherical_motor(dt=1.0)), sample_time(sc.spherical_motor(dt=np.float64(1.0)))
+    (1.0, 1.0)
+    >>> sample_time(sc.spherical_motor())
+    0.0
+    """
+    dt = _dt_of(sys)
+    return 0.0 if dt is True else dt
 
 
 def check_wiring(blocks):
@@ -73,6 +102,20 @@ def _continuous_sign_error(rough):
                       "dt=1e-3) or a boundary-layer law ('sat'/'tanh').")
 
 
+def _check_single_drivers(loop):
+    """Refuse a block input that the interconnection feeds from several block outputs (python-control sums them)."""
+    cmap = np.asarray(loop.connect_map)
+    outs = [(sub.name, lab) for sub in loop.syslist for lab in sub.output_labels]
+    ins = [(sub.name, lab) for sub in loop.syslist for lab in sub.input_labels]
+    for row in np.flatnonzero(np.count_nonzero(cmap, axis=1) > 1):
+        drivers = [outs[j] for j in np.flatnonzero(cmap[row])]
+        blk, lab = ins[row]
+        raise ValueError(f"input {lab!r} of block {blk!r} is driven by several outputs "
+                         f"{[f'{b}.{s}' for b, s in drivers]}, which python-control would add; an output "
+                         "may drive an input only alone: rename one of the signals (or sum them explicitly "
+                         "with controllers.torque_sum)")
+
+
 def check_loop(loop, *, linearize=False, inputs=False):
     """Check a closed loop before it is simulated or linearised; return it unchanged.
 
@@ -83,6 +126,8 @@ def check_loop(loop, *, linearize=False, inputs=False):
 
     * ``loop`` is a python-control IO system without external inputs (the
       simulators feed none: python-control would use zeros);
+    * no block input is driven by two outputs (python-control would silently
+      add them: two blocks that output ``tau_sw``);
     * every input of every block is driven by some block's output (python-control
       leaves an unconnected input at zero with only a generic "Unused input(s)"
       warning: a loop without an actuator block simulates with zero torque);
@@ -133,6 +178,7 @@ def check_loop(loop, *, linearize=False, inputs=False):
                          "a closed loop must generate every signal itself (build it with inplist=[], and add "
                          "a block that outputs these signals)")
     if isinstance(loop, control.InterconnectedSystem):
+        _check_single_drivers(loop)
         fed = np.asarray(loop.connect_map).any(axis=1)
         if inputs and loop.ninputs:
             fed = fed | np.asarray(loop.input_map).any(axis=1)
@@ -235,6 +281,7 @@ def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None
     >>> "S[0]" in loop.output_labels and "tau[2]" in loop.output_labels
     True
     """
+    check_name(name, "name")
     blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator, sensor=sensor,
                          estimator=estimator, delay=delay, drive=drive)
     return _wire(blocks, name, dt)
@@ -249,8 +296,52 @@ def _wire(blocks, name, dt=None):
             raise _continuous_sign_error(rough)
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    return check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
+    loop = check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
                                            check_unused=False, dt=common_dt))
+    loop.params = loop_params(blocks)
+    return loop
+
+
+def loop_params(blocks):
+    """Read-only listing of a loop's numeric kernel fields under python-control's ``params`` names.
+
+    ``"block.field"`` (e.g. ``"switching.K"``, ``"surface.lam"``; static and structural fields such as
+    ``dt`` are left out). :func:`closed_loop` sets it as the loop's ``params``, so ``loop.params`` shows
+    the gains; python-control passes it back to each block on every run, which sets each field to the
+    value it already has (block by block: a loop-wide name such as ``"lam"`` is not listed, since its
+    holders may hold derived values, e.g. computed torque's ``kd``). Change a gain with ``params=`` of a
+    call (or build a new loop), not by editing this mapping (it is read-only).
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=1e-3), sc.references.circle(0.35, 4.0, dt=1e-3),
+    ...                       sc.controller("smc-bl", dt=1e-3, K=0.01))
+    >>> float(loop.params["switching.K"][0]), "surface.lam" in loop.params
+    (0.01, True)
+    """
+    import numbers
+    import types
+
+    out = {}
+    for b in blocks:
+        k = getattr(b, "kernel", None)
+        if k is None:
+            continue
+        fixed = set(getattr(k, "unbatchable", ()))  # static / structural fields (dt, substeps, sizes): no gains
+        for f in k.field_names():
+            v = getattr(k, f, None)
+            if f in fixed or isinstance(v, (bool, np.bool_)) or v is None:
+                continue
+            if isinstance(v, numbers.Real):
+                pass
+            elif isinstance(v, np.ndarray) and v.dtype.kind in "fiu":
+                v = v.copy()
+                v.setflags(write=False)
+            else:
+                continue
+            out[f"{b.name}.{f}"] = v
+    return types.MappingProxyType(out)
 
 
 def _base(block, which, k=0):

@@ -10,7 +10,7 @@ import numpy as np
 
 from .._backend import use_numba
 from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
-                           check_health_limits)
+                           check_flag, check_health_limits)
 from ..blocks import Kernel, make_block, signal_names
 from . import _numba_plant
 from .dynamics import _forward
@@ -53,7 +53,11 @@ class MotorKernel(Kernel):
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):
-        """Constructor-equivalent checks of a new ``params`` value (MotorParams or ParamBatch) or health limit."""
+        """Constructor-equivalent checks of a new ``params`` value (MotorParams or ParamBatch), health limit or
+        ``substeps``."""
+        if field == "substeps":
+            check_substeps(value, label)
+            return
         if field == "qdot_max":
             check_health_limits(value, 0.0)
         elif field == "cos_margin":
@@ -205,6 +209,15 @@ class MotorKernel(Kernel):
         return np.array(x, dtype=float, copy=True)
 
 
+def check_substeps(value, name="substeps"):
+    """Return a number of RK4 steps per sample: an integer ``>= 1`` (``TypeError``/``ValueError`` naming ``name``)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be a positive integer (RK4 steps per sample), got {value!r}")
+    if value < 1:
+        raise ValueError(f"{name} must be a positive integer (RK4 steps per sample), got {value!r}")
+    return int(value)
+
+
 def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None, qdot_max=QDOT_MAX,
                     cos_margin=COS_MARGIN):
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
@@ -261,10 +274,10 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
             raise ValueError(f"dt={dt!r} s would need {dt / 1e-3:.3g} RK4 substeps of 1 ms per sample; "
                              "use a sample time <= 1000 s or pass substeps= explicitly")
         substeps = max(1, int(np.ceil(dt / 1e-3 - 1e-9))) if dt else 1
-    if not isinstance(substeps, (int, np.integer)) or isinstance(substeps, bool) or substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {substeps!r}")
+    substeps = check_substeps(substeps, "substeps")
+    disturbance = check_flag(disturbance, "disturbance")
     qdot_max, cos_margin = check_health_limits(qdot_max, cos_margin)
-    kernel = MotorKernel(params=params, dt=float(dt), substeps=int(substeps), disturbance=bool(disturbance),
+    kernel = MotorKernel(params=params, dt=float(dt), substeps=substeps, disturbance=disturbance,
                          qdot_max=qdot_max, cos_margin=cos_margin)
     inputs = ["tau", "d"] if disturbance else ["tau"]
     return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)

@@ -41,13 +41,7 @@ from .._backend import use_numba
 from .._validation import check_health_limits
 from ..blocks import Kernel
 
-try:  # the compiled whole-loop step (issue 16); optional until it lands
-    from .compiled import NotCompilable, compile_loop
-except ImportError:  # pragma: no cover - depends on the branch
-    compile_loop = None
-
-    class NotCompilable(TypeError):
-        """Stand-in for :class:`spherectl.sim.compiled.NotCompilable` when the package is absent."""
+from .compiled import NotCompilable, compile_loop  # numba itself is imported only when a loop compiles
 
 __all__ = ["run_engine", "run_sampled", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
 
@@ -109,8 +103,6 @@ def compiled_loop(fl, *, qdot_max=None, cos_margin=None):
     has no numba twin. The health limits are the blocks' own
     (:meth:`FusedLoop.health_limits`) unless overridden.
     """
-    if compile_loop is None:
-        return None, "the compiled loop step (spherectl.sim.compiled) is not installed"
     if not use_numba():
         return None, "numba is off (backend 'numpy' or numba not installed)"
     try:
@@ -289,19 +281,33 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
     if cl is not None and record_states and not states_kw:
         blen = 1  # this compiled step returns states only at block ends
     x_safe = x.copy()
+    compiled_ran = cl is not None
     for k0 in range(0, nt, blen):
         tb = t[k0:k0 + blen]
         nb = tb.size
         last = k0 + nb >= nt
         if cl is not None:
-            if states_kw:
-                Xb = np.empty((N, nb, fl.nx))
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb, **mkw, **({"k0": k0} if mkw else {}))
-                X[:, k0:k0 + nb] = Xb
-            else:
-                if record_states:
-                    X[:, k0] = x
-                Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, **mkw, **({"k0": k0} if mkw else {}))
+            x_start = x.copy()
+            try:
+                if states_kw:
+                    Xb = np.empty((N, nb, fl.nx))
+                    Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, states=Xb, **mkw, **({"k0": k0} if mkw else {}))
+                    X[:, k0:k0 + nb] = Xb
+                else:
+                    if record_states:
+                        X[:, k0] = x
+                    Yb, cb, kfb = cl.run_block(tb, x, cols, last=last, **mkw, **({"k0": k0} if mkw else {}))
+            except (ArithmeticError, ValueError, RuntimeError):
+                # the compiled step raised (numba raises ZeroDivisionError where NumPy gives inf): redo this
+                # block and the rest on the NumPy kernels, which report the fault per row (codes 1-9)
+                x[:] = x_start
+                x_safe[:] = x_start
+                cl = None
+                if m_in:  # the metrics go on from recorded columns (same accumulators)
+                    m_in, m_rec, mkw = False, True, {}
+                    metric_cols = np.asarray(metric_cols, np.int64)
+                    cols = np.concatenate([cols, metric_cols])
+        if cl is not None:
             Yb = np.asarray(Yb)
             new = np.flatnonzero((cb > 0) & (run.code == 0))
             for r in new:
@@ -328,7 +334,7 @@ def run_engine(fl, t, x0, *, out_cols=None, record=True, record_states=False, co
         for r in np.flatnonzero(run.code > 0):
             X[r, max(run.k_fail[r], 0):] = np.nan
     return EngineResult(t, run.code, run.k_fail, run.reason.astype(str), run.block.astype(str),
-                        run.signal.astype(str), rec, X, cl is not None, run.exception)
+                        run.signal.astype(str), rec, X, compiled_ran, run.exception)
 
 
 def _takes_metrics(cl):

@@ -33,7 +33,7 @@ import pytest
 
 import spherectl as sc
 from spherectl.fuzzy import paper_fis
-from spherectl.sim import FusedLoop, initial_state, time_grid
+from spherectl.sim import FusedLoop, initial_state, run_sampled, time_grid
 from spherectl.sim.batch import batched_kernels
 from spherectl.sim.compiled import compile_loop
 
@@ -99,8 +99,8 @@ def test_single_run(benchmark, loops, name, case):
         states = out[:, _plant_cols(cl.fused)]
     elif case == "fused-numpy":
         fl = FusedLoop(loop)
-        fl.run_sampled(t[:10], x0)  # warm-up
-        _, Y = benchmark.pedantic(fl.run_sampled, args=(t, x0), kwargs=dict(record_states=False),
+        run_sampled(fl, t[:10], x0)  # warm-up
+        _, Y = benchmark.pedantic(run_sampled, args=(fl, t, x0), kwargs=dict(record_states=False),
                                   rounds=ROUNDS[case], iterations=1)
         states = Y[:, _plant_cols(fl)]
     elif case == "input_output_response":

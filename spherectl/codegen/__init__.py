@@ -85,7 +85,9 @@ def _check_precision(precision):
 
 def _controller_loop(ctrl, dt):
     """A closed loop around ``ctrl`` (the plant and reference only feed the spec; they are not exported)."""
-    from .. import closed_loop, references, spherical_motor
+    from ..loops import closed_loop
+    from ..motor import spherical_motor
+    from ..signals import references
 
     return closed_loop(spherical_motor(dt=dt), references.circle(0.35, 4.0, dt=dt), ctrl)
 

@@ -18,7 +18,7 @@ import numpy as np
 
 __all__ = ["FIELDS", "SCALARS", "row_width", "sample", "dft", "dft_rows", "tile", "gather", "block"]
 
-from .metrics_stream import ROW_FIELDS as FIELDS, ROW_SCALARS as SCALARS  # noqa: E402
+from .metrics_layout import ROW_FIELDS as FIELDS, ROW_SCALARS as SCALARS  # noqa: E402
 
 # the offsets written out in sample() (field i at i * C, scalar i at NFIELD * C + i)
 assert FIELDS[7:12] == ("p_ae", "p_e2", "p_te", "p_tau2", "p_tau") and SCALARS[3:] == ("has_prev", "has_shift")

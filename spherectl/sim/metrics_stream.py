@@ -37,10 +37,8 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import check_count, check_finite_scalar, check_positive
 
-# one row's state (the layout of spherectl.sim.metrics_kernels.sample; kept here so NumPy needs no numba)
-ROW_FIELDS = ("abs_e", "sq_e", "tabs_e", "sq_tau", "tv", "max_e", "max_tau",
-           "p_ae", "p_e2", "p_te", "p_tau2", "p_tau", "shift", "s1", "s2")
-ROW_SCALARS = ("sq_e_tot", "p_ne2", "max_e_tot", "has_prev", "has_shift")
+# one row's state (the layout of spherectl.sim.metrics_kernels.sample; a leaf module, so NumPy needs no numba)
+from .metrics_layout import ROW_FIELDS, ROW_SCALARS
 
 __all__ = ["StreamingMetrics", "METRIC_NAMES", "DEFAULT_CHATTER_CUTOFF"]
 

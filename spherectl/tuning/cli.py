@@ -96,7 +96,7 @@ def run_tune(args, parser):
             parser.error(f"--preset: no default search bounds for {missing} (see spherectl.tuning.PRESET_BOUNDS)")
     if not args.horizon > 0:
         parser.error(f"--horizon must be > 0, got {args.horizon}")
-    from ..cli import check_output_file
+    from .._paths import check_output_file
 
     try:
         out = check_output_file(args.out, "--out", (".json",), force=args.force)

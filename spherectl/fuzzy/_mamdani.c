@@ -21,18 +21,22 @@ SC_FN sc_real sc_mam_pwl(sc_real x, sc_arr IN, int64_t t, int64_t off_xs, int64_
     return v;
 }
 
+/* ptr[q]: knot index of active set q found at the previous (smaller or equal) ym of this sweep; the
+ * search resumes there (same index as a search from 0: knots ascend, ym does not decrease). */
 SC_FN void sc_mam_eval_sets(sc_real ym, const sc_real *lev, const int64_t *sett, int64_t na, sc_arr OUT,
-                            int64_t Kout, int64_t imp, int64_t agg, sc_real *best_v_out, sc_real *best_s_out)
+                            int64_t Kout, int64_t imp, int64_t agg, sc_real *ptr, sc_real *best_v_out,
+                            sc_real *best_s_out)
 {
     int64_t o_xs = 1, o_sa = 1 + Kout, o_sb = 1 + Kout + Kout + 1, q;
     sc_real best_v = R(0.0), best_s = R(0.0);
     int first = 1;
     for (q = 0; q < na; q++) {
         const sc_real *row = OUT.d + sett[q] * OUT.n1;
-        int64_t nk = (int64_t)row[0], j = 0;
+        int64_t nk = (int64_t)row[0], j = (int64_t)ptr[q];
         sc_real b, mu, c = lev[q], v, s;
         while (j < nk && ym >= row[o_xs + j])
             j++;
+        ptr[q] = (sc_real)j;
         b = row[o_sb + j];
         mu = row[o_sa + j] + b * ym;
         if (imp == 0) {
@@ -288,11 +292,14 @@ SC_FN sc_real sc_mam_point(const sc_real *X, sc_arr IN, sc_arr OUT, sc_arr RUL, 
     npc = 0;
     for (ps = 0; ps < npass; ps++) {
         int64_t agg_eval = agg == 0 ? 0 : 1;
+        sc_real *ptr = levs;  /* free once lev/sett are known: the sweep's knot pointers */
         sc_mam_isort(cand, nc);
         npc = nc - 1;
+        for (i = 0; i < na; i++)
+            ptr[i] = R(0.0);
         for (i = 0; i < npc; i++) {
             sc_real t0 = cand[i], h = cand[i + 1] - t0, ym = t0 + R(0.5) * h, v, sl;
-            sc_mam_eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg_eval, &v, &sl);
+            sc_mam_eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg_eval, ptr, &v, &sl);
             pt0[i] = t0;
             ph[i] = h;
             pym[i] = ym;

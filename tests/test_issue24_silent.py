@@ -418,4 +418,11 @@ def test_stiff_continuous_loop_stops_at_its_step_budget(stiff):
 @pytest.mark.slow
 def test_stiff_continuous_loop_stops_with_the_default_budget(stiff):
     r = sc.simulate(stiff, 0.2, on_fail="return")
-    assert r.status == "failed" and "20000 right-hand-side evaluations" in r.reason
+    assert r.status == "failed" and "budget of 20100 right-hand-side evaluations" in r.reason  # 100 x 201 points
+
+
+def test_stiff_continuous_loop_on_python_controls_simulator_stops_too(stiff):
+    r = sc.simulate(stiff, 0.2, method="python-control", on_fail="return", max_evals=30)
+    assert r.status == "failed" and "budget of 30 right-hand-side evaluations" in r.reason
+    with pytest.raises(sc.SimulationError, match="solver step limit"):
+        sc.simulate(stiff, 0.2, method="python-control", max_evals=30)

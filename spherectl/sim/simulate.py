@@ -295,7 +295,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     if method in ("auto", "fused") and fl is None:
         warnings.warn(f"simulate(method={method!r}) falls back to python-control: {reason}", stacklevel=2)
     if fl is None:
-        return _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail)
+        return _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail, max_evals)
     kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
     X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
@@ -338,6 +338,33 @@ def _check_max_evals(max_evals, n_points):
     return check_count(max_evals, "max_evals")
 
 
+def _solver_class(solver):
+    """The ``scipy.integrate`` ODE solver class named ``solver`` (a ``solve_ivp`` method name or class)."""
+    import scipy.integrate as si
+
+    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
+    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
+        return solver
+    if isinstance(solver, str) and solver in methods:
+        return methods[solver]
+    raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
+                     f"OdeSolver class, got {solver!r}")
+
+
+def _budgeted(cls, max_evals):
+    """``cls`` failing (as ``solve_ivp`` reports a failure) once it has spent ``max_evals`` evaluations; for
+    python-control's simulator, which calls ``solve_ivp`` itself."""
+    class Budgeted(cls):
+        def _step_impl(self):
+            if self.nfev >= max_evals:
+                return False, (f"solver step limit: the {cls.__name__} solver spent its budget of {max_evals} "
+                               f"right-hand-side evaluations by t = {self.t:.6g} s (raise max_evals)")
+            return super()._step_impl()
+
+    Budgeted.__name__ = Budgeted.__qualname__ = f"Budgeted{cls.__name__}"
+    return Budgeted
+
+
 def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     """``solve_ivp(fun, (t[0], t[-1]), x0, t_eval=t, ...)`` step by step, stopped after ``max_evals``
     right-hand-side evaluations (a stiff, diverging loop makes adaptive solvers take ever smaller steps).
@@ -345,16 +372,7 @@ def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     Returns ``(X, status, message, t_stop, reached)``: ``X`` ``(n_t, nx)``, its first ``reached`` rows
     computed (NaN after); ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
     """
-    import scipy.integrate as si
-
-    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
-    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
-        cls = solver
-    elif isinstance(solver, str) and solver in methods:
-        cls = methods[solver]
-    else:
-        raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
-                         f"OdeSolver class, got {solver!r}")
+    cls = _solver_class(solver)
     kw = {"max_step": max_step} if max_step else {}
     ode = cls(fun, float(t[0]), np.asarray(x0, float), float(t[-1]), rtol=rtol, atol=atol, **kw)
     X = np.full((t.size, np.size(x0)), np.nan)
@@ -420,7 +438,7 @@ def _locate_failure(loop, t, x0, params):
             f"{r.signal!r}"), r
 
 
-def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail):
+def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail, max_evals=None):
     if params:
         fl = fused_for_state(loop)
         if fl is not None:
@@ -428,7 +446,7 @@ def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_ste
     X0v = initial_state(loop, x0, t0=float(t[0]))
     kw = {}
     if not _loop_dt(loop):
-        kw = {"solve_ivp_method": solver,
+        kw = {"solve_ivp_method": _budgeted(_solver_class(solver), _check_max_evals(max_evals, t.size)),
               "solve_ivp_kwargs": {"rtol": rtol, "atol": atol, **({"max_step": max_step} if max_step else {})}}
     with np.errstate(all="ignore"):
         try:

@@ -105,7 +105,9 @@ def test_results_plot_and_python_control_spellings(tmp_path):
     matplotlib.use("Agg")
     loop = loop_for()
     r = sc.simulate(loop, 0.02)
-    cplt = r.plot()  # loops have no inputs: outputs only
+    fig = r.plot()  # a loop: the tracking figure (issue 25)
+    assert len(fig.axes) >= 9
+    cplt = r.plot(kind="control")  # python-control's plot; loops have no inputs: outputs only
     assert len(cplt.lines) > 0
     x0 = sc.sim.initial_state(loop)
     x0[0] += 0.01
@@ -149,7 +151,7 @@ def test_progress_bar_is_tqdm_auto_and_on_in_jupyter(monkeypatch):
 def test_one_switch_moves_every_compiled_path_of_the_engine(monkeypatch):
     pytest.importorskip("numba")
     calls = {"plant": 0, "metrics": 0}
-    rk4, acc = _numba_plant.rk4_zoh, metrics_stream._compiled_accumulate
+    rk4, acc = _numba_plant.rk4_zoh, metrics_stream._numba_kernels
 
     def spy_rk4(*a, **k):
         calls["plant"] += 1
@@ -160,7 +162,7 @@ def test_one_switch_moves_every_compiled_path_of_the_engine(monkeypatch):
         return acc()
 
     monkeypatch.setattr(_numba_plant, "rk4_zoh", spy_rk4)
-    monkeypatch.setattr(metrics_stream, "_compiled_accumulate", spy_acc)
+    monkeypatch.setattr(metrics_stream, "_numba_kernels", spy_acc)
     loop = loop_for()
     out = {}
     for be in ("numpy", "numba"):

@@ -24,7 +24,7 @@ from .scenarios import param_kernels
 __all__ = ["simulate", "initial_state", "initial_states", "time_grid", "SimulationResult",
            "METHODS", "ON_FAIL"]
 
-METHODS = ("auto", "python-control", "fused")
+METHODS = ("auto", "python-control", "fused", "c")
 ON_FAIL = ("raise", "return")
 
 
@@ -123,8 +123,14 @@ def check_start(fl, X0, what="x0", *, qdot_max=None, cos_margin=None):
 class SimulationResult(control.TimeResponseData):
     """python-control's ``TimeResponseData`` with the run's status.
 
-    ``resp.plot()`` plots outputs (loops have no inputs; ``plot_inputs`` is
-    off unless the system has inputs).
+    ``resp.plot()`` draws the tracking figure of a loop with ``qd``, ``q``,
+    ``e`` and ``tau`` outputs (:func:`spherectl.plotting.plot_tracking`: desired
+    vs actual angle, error and torque per axis; a ``matplotlib`` Figure)
+    instead of python-control's one axis per output (36 stacked axes for a
+    preset loop). ``resp.plot(kind="control", ...)``, or any of
+    python-control's arguments (``outputs=``, ``plot_inputs=``, ``ax=``, ...),
+    gives python-control's own plot (a ``ControlPlot``); so does a response
+    without those signals.
 
     Attributes
     ----------
@@ -136,13 +142,40 @@ class SimulationResult(control.TimeResponseData):
     block, signal : str
         Block and state/signal at fault.
     method : str
-        ``"compiled"``, ``"fused"`` or ``"python-control"``: the engine that ran.
+        ``"compiled"``, ``"fused"``, ``"c"`` or ``"python-control"``: the engine that ran.
     """
 
     def __init__(self, *args, status="ok", reason="", t_fail=np.nan, block="", signal="", method="", **kw):
         super().__init__(*args, **kw)
         self.status, self.reason, self.t_fail, self.block, self.signal = status, reason, t_fail, block, signal
         self.method = method
+
+    def plot(self, *args, kind="auto", title=None, **kwargs):
+        """The tracking figure (``kind="tracking"``; the default for loops) or python-control's plot.
+
+        Parameters
+        ----------
+        kind : {"auto", "tracking", "control"}
+            ``"auto"``: the tracking figure when the outputs hold ``qd``, ``q``, ``e``, ``tau`` and no
+            python-control argument is given, else python-control's :meth:`TimeResponseData.plot`.
+        title : str, optional
+            Figure title.
+        *args, **kwargs
+            python-control's plot arguments (``kind="control"``).
+        """
+        if kind not in ("auto", "tracking", "control"):
+            raise ValueError(f"kind must be 'auto', 'tracking' or 'control', got {kind!r}")
+        labels = set(self.output_labels or ())
+        tracking = all(f"{b}[0]" in labels for b in ("qd", "q", "e", "tau"))
+        if kind == "tracking" or (kind == "auto" and tracking and not args and not kwargs):
+            if not tracking:
+                raise ValueError("kind='tracking' needs the outputs qd, q, e and tau (a spherectl closed loop)")
+            from ..plotting import plot_tracking
+
+            return plot_tracking(self, title=title or self.title)
+        if title is not None:
+            kwargs["title"] = title
+        return super().plot(*args, **kwargs)
 
 
 def _response(loop, t, Y, X, U=None, **status):
@@ -209,8 +242,10 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
         (``{"switching.K": 0.01}``, or loop-wide names such as ``{"lam": 30}``
         that set every holder; see :mod:`spherectl.sim.scenarios`); python-control's
         ``params`` argument means the same.
-    method : {"auto", "python-control", "fused"}
+    method : {"auto", "python-control", "fused", "c"}
         ``"python-control"``: ``control.input_output_response``.
+        ``"c"``: the whole sampled loop generated as C (:func:`spherectl.codegen.c_loop`), built with
+        the system C compiler (refused with :class:`~spherectl.codegen.CompilerNotFound` without one).
         ``"fused"``: spherectl's engine on the same block kernels (compiled
         whole-loop step when available, else NumPy), much faster.
         ``"auto"`` (default) is ``"fused"`` where possible; loops it cannot
@@ -284,11 +319,15 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
-    if method in ("auto", "fused") and U is None:
+    if method == "c" and U is not None:
+        raise ValueError("method='c' runs closed loops only (no external inputs U)")
+    if method in ("auto", "fused", "c") and U is None:
         try:
             base = FusedLoop(loop)
             fl = FusedLoop(loop, param_kernels(base, params)) if params else base
         except UnsupportedBlock as exc:
+            if method == "c":
+                raise ValueError(f"method='c' cannot run this loop: {exc}") from None
             reason = str(exc)
     elif method in ("auto", "fused"):
         reason = "the loop has external inputs"
@@ -301,15 +340,24 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
     check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
     if not fl.dt:
+        if method == "c":
+            raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
         return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail, max_evals)
-    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin)
+    compiled = "auto"
+    if method == "c":  # the loop's generated C step (spherectl.codegen) through the same engine
+        from ..codegen import c_loop
+
+        compiled = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
+    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
+                     compiled=compiled)
     Y = fl.outputs_from_columns(res.recorded[0])
     X = res.states[0]
-    how = "compiled" if res.compiled else "fused"
+    how = "c" if method == "c" else ("compiled" if res.compiled else "fused")
     if res.code[0]:
         return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
                      signal=res.signal[0], method=how, exc=res.exception)
     return _response(loop, t, Y, X, method=how)
+
 
 
 def _check_max_step(max_step):

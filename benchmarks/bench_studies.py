@@ -124,7 +124,6 @@ def _c_batch(lib, par, x0, n, steps):
     return run
 
 
-@pytest.mark.timeout(3600)
 @pytest.mark.parametrize("case", ["default", "hf=False", "metrics=False", "C"])
 def test_batch(benchmark, hand, case):
     benchmark.group = f"batch smc-bl N={N} T={T:g}"
@@ -190,7 +189,6 @@ def _fresh(cache, *argv):
     return subprocess.run([sys.executable, *argv], env=env, capture_output=True, text=True, check=True, timeout=1800)
 
 
-@pytest.mark.timeout(3600)  # several fresh compiles: far beyond the suite's per-test limit
 def test_cold_start(benchmark):
     """First run_batch of a new structure (empty cache), a second N, and a new process after warmup."""
     benchmark.group = "cold start"
@@ -209,7 +207,6 @@ def test_cold_start(benchmark):
     RESULTS[("cold", "after warmup (s)")] = out["after_warmup"]
 
 
-@pytest.mark.timeout(3600)
 @pytest.mark.parametrize("workers", [1, 2])
 def test_dask(benchmark, workers):
     distributed = pytest.importorskip("distributed")

@@ -25,11 +25,12 @@ import sys
 
 import numpy as np
 
+from .._validation import check_finite_scalar, check_flag
 from .engine import deprecated_limits, run_engine
 from .fused import FusedLoop
 from .metrics_stream import DEFAULT_CHATTER_CUTOFF, StreamingMetrics
 from .scenarios import (batched_kernels, is_state_key, normalise_scenarios, scenario_count, take_scenarios)
-from ..loops import check_loop
+from ..loops import check_loop, sample_time
 from .initial import initial_states
 from .simulate import check_memory, time_grid
 
@@ -162,7 +163,7 @@ _progress = progress_bar  # private alias kept for sim/studies.py (owned elsewhe
 
 
 def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_start=None, cutoff=DEFAULT_CHATTER_CUTOFF, hf=True,
-              qdot_max=None, cos_margin=None, precompute=True, progress=None, compiled="auto"):
+              qdot_max=None, cos_margin=None, precompute=True, progress=None, compiled="auto", method=None):
     """Simulate ``N`` scenarios of a sampled loop at once.
 
     Parameters
@@ -196,6 +197,10 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
         the default: when stderr is a terminal or in Jupyter; needs tqdm).
     compiled : "auto" or bool
         Use the compiled whole-loop step when it can run (``"auto"``), or never (False).
+    method : {None, "c"}
+        ``"c"``: run the ``N`` scenarios inside the loop's generated C step
+        (:func:`spherectl.codegen.c_loop`; needs a C compiler, refused with
+        :class:`~spherectl.codegen.CompilerNotFound` otherwise). None: as ``compiled`` says.
 
     Returns
     -------
@@ -211,28 +216,38 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
     >>> r.status.tolist(), r.reason[1]
     (['ok', 'failed'], 'qdot limit')
     """
-    if loop.dt in (0, None, True):
+    if not sample_time(loop):
         raise ValueError("run_batch needs a sampled loop (every block with dt > 0)")
     check_loop(loop)
     qdot_max, cos_margin = deprecated_limits(qdot_max, cos_margin, "run_batch")
+    keep, metrics, hf, precompute = (check_flag(v, k) for k, v in
+                                     (("keep", keep), ("metrics", metrics), ("hf", hf), ("precompute", precompute)))
     scen = normalise_scenarios(scenarios)
     N = scenario_count(scen, n)
     t = time_grid(loop, T)
+    if t_start is not None:
+        t_start = check_finite_scalar(t_start, "t_start")
+        if not t[0] <= t_start <= t[-1]:
+            raise ValueError(f"t_start={t_start!r} must lie within the horizon [{t[0]:g}, {t[-1]:g}] s "
+                             "(the metric window starts there)")
     base = FusedLoop(loop, precompute=precompute)
     kernels = batched_kernels(base, scen, N)
     fl = FusedLoop(loop, kernels, precompute=precompute)
+    if method is not None:
+        if method != "c":
+            raise ValueError(f"method must be None or 'c', got {method!r}")
+        from ..codegen import c_loop
+
+        compiled = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
     x0 = _batch_initial_states(fl, scen, N, float(t[0]))
     nt = t.size
     out_cols = fl.output_cols
     m0 = out_cols.size
-    cols = [out_cols]
+    acc = mcols = None
     if metrics:
-        e_cols, tau_cols = fl.signal_columns("e"), fl.signal_columns("tau")
-        cols += [e_cols, tau_cols]
+        mcols = np.concatenate([fl.signal_columns("e"), fl.signal_columns("tau")]).astype(np.int64)
         acc = StreamingMetrics(t, (N, 3), t_start=t_start, cutoff=cutoff, hf=hf)
-    cols = np.concatenate(cols).astype(np.int64)
-    if not keep:
-        cols = cols[m0:]
+    cols = np.asarray(out_cols if keep else out_cols[:0], np.int64)
     if keep:
         check_memory(float(N) * nt * (fl.nx + cols.size) * 8.0, f"keeping {N} x {nt} steps")
     rows = {}
@@ -243,16 +258,9 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
             rows[r] = FusedLoop(loop, batched_kernels(base, sub, 1) if sub else None, precompute=precompute)
         return rows[r]
 
-    def consume(k0, Yb):
-        if not metrics:
-            return
-        off = m0 if keep else 0
-        with np.errstate(all="ignore"):  # failed rows hold NaN; their metrics become NaN
-            acc.update_block(k0, Yb[:, :, off:off + 3], Yb[:, :, off + 3:off + 6])
-
     bar = progress_bar(progress, nt, "batch")
     try:
-        res = run_engine(fl, t, x0, out_cols=cols, record=keep, record_states=keep, consume=consume,
+        res = run_engine(fl, t, x0, out_cols=cols, record=keep, record_states=keep, metrics=acc, metric_cols=mcols,
                          qdot_max=qdot_max, cos_margin=cos_margin, compiled=compiled, row_loop=row_loop,
                          progress=bar)
     finally:

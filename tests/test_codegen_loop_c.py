@@ -112,3 +112,12 @@ def test_run_batch_c_per_row_noise_seeds():
     dcols = [i for i, lab in enumerate(loop.output_labels) if lab.startswith("d[")]
     assert not np.allclose(a.outputs[0][:, dcols], a.outputs[1][:, dcols])   # the seeds differ per row
     np.testing.assert_allclose(b.outputs, a.outputs, rtol=0, atol=1e-12)
+
+
+@needs_cc
+def test_run_batch_c_identical_rows_of_an_unbatched_loop():
+    loop = loop_for("sta")
+    a = run_batch(loop, 0.2, n=3, keep=True, compiled=False)
+    b = run_batch(loop, 0.2, n=3, keep=True, method="c")
+    np.testing.assert_array_equal(b.outputs[0], b.outputs[2])
+    np.testing.assert_allclose(b.outputs, a.outputs, rtol=0, atol=1e-12)

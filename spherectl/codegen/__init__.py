@@ -46,6 +46,8 @@ __all__ = [
     "CodegenError",
     "CompilerNotFound",
     "c_loop",
+    "compile_check",
+    "controller_spec",
     "export_c",
     "find_compiler",
     "firmware_report",
@@ -117,7 +119,15 @@ def _lookup_kernels(fl, fis, lookup_shape):
 
 
 def controller_spec(ctrl, dt, *, fis="exact", lookup_shape=(41, 41)):
-    """``(spec, fused, controller block indices, x0)`` of a controller inside a loop built around it."""
+    """The controller's step as data, inside a loop built around it (plant and reference not exported).
+
+    Returns
+    -------
+    (spec, fused, blocks, x0, kernels)
+        The :class:`~spherectl.sim.compiled.LoopSpec`, the :class:`~spherectl.sim.FusedLoop`, the indices
+        of the controller's blocks, the loop state with the controller blocks' initial states, and the
+        replaced kernels (``fis="lookup"``: the fuzzy equivalents with compiled tables; else None).
+    """
     from ..sim.compiled.spec import loop_spec
     from ..sim.fused import FusedLoop
 

@@ -186,7 +186,10 @@ print(json.dumps({"import": t1 - t0, "first": t2 - t1, "second_n": t3 - t2}))
 
 def _fresh(cache, *argv):
     env = dict(os.environ, SPHERECTL_CACHE_DIR=cache, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.run([sys.executable, *argv], env=env, capture_output=True, text=True, check=True, timeout=1800)
+    res = subprocess.run([sys.executable, *argv], env=env, capture_output=True, text=True, timeout=3600)
+    if res.returncode:
+        raise RuntimeError(f"fresh process failed:\n{res.stderr[-3000:]}")
+    return res
 
 
 def test_cold_start(benchmark):

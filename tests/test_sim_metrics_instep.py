@@ -85,3 +85,21 @@ def test_block_weights_from_tables_equal_direct_trigonometry():
     np.testing.assert_allclose(W[:, M_:], np.sin(ph), rtol=0, atol=1e-12)
     with sc.sim.backend("numpy"):
         np.testing.assert_array_equal(acc.weights(300, 50), W)
+
+
+def test_one_compiled_signature_serves_every_n_and_metrics_setting():
+    """N = 1 and N > 1, metrics on/off, hf on/off, threads: one machine-code variant (no second compile)."""
+    from spherectl.sim.compiled import compile_loop
+
+    loop = make_loop()
+    cl = compile_loop(sc.sim.FusedLoop(loop))
+    for kw in ({}, {"hf": False}, {"metrics": False}):
+        for n in (1, 3, 70):
+            run_batch(loop, 0.02, n=n, **kw)
+    old = set_threads(2)
+    try:
+        run_batch(loop, 0.02, n=40)
+    finally:
+        set_threads(old)
+    sc.simulate(loop, 0.02)
+    assert len(cl._step.signatures) == 1, cl._step.signatures

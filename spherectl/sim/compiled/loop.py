@@ -77,7 +77,10 @@ class CompiledLoop:
                         args.append(v)
                 if blk.gather[0] == "matrix":
                     args.append(vals[-1])
-            self._args = {N: tuple(args)}  # keep one batch size (memory)
+            # read-only views throughout: the unbatched loop's arrays are frozen (read-only) while a
+            # re-stacked spec's are fresh, and numba types the two differently. One type for every N:
+            # the one compiled step serves every batch size without a second compilation.
+            self._args = {N: tuple(_readonly(a) for a in args)}  # keep one batch size (memory)
         return self._args[N]
 
     def run_block(self, t_block, x, out_cols, *, last=False, states=None, metrics=None, metric_cols=None, k0=0):
@@ -180,6 +183,13 @@ class CompiledLoop:
             return None if fl.output_matrix is not None else np.asarray(fl.output_cols, np.int64)
         sel = fl._select
         return None if sel is None else np.arange(self.ny)[sel]
+
+
+def _readonly(a):
+    if isinstance(a, np.ndarray) and a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
 
 
 #: Rows from which a block's DFT weights are built once as a tile (fewer rows read them from the tables).

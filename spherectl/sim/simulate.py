@@ -319,59 +319,45 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
-    if method == "c":
-        return _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin)
-    if method in ("auto", "fused") and U is None:
+    if method == "c" and U is not None:
+        raise ValueError("method='c' runs closed loops only (no external inputs U)")
+    if method in ("auto", "fused", "c") and U is None:
         try:
             base = FusedLoop(loop)
             fl = FusedLoop(loop, param_kernels(base, params)) if params else base
         except UnsupportedBlock as exc:
+            if method == "c":
+                raise ValueError(f"method='c' cannot run this loop: {exc}") from None
             reason = str(exc)
     elif method in ("auto", "fused"):
         reason = "the loop has external inputs"
     if method in ("auto", "fused") and fl is None:
         warnings.warn(f"simulate(method={method!r}) falls back to python-control: {reason}", stacklevel=2)
     if fl is None:
-        return _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail)
+        return _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail, max_evals)
     kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
     X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
     check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
     if not fl.dt:
+        if method == "c":
+            raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
         return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail, max_evals)
-    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin)
+    compiled = "auto"
+    if method == "c":  # the loop's generated C step (spherectl.codegen) through the same engine
+        from ..codegen import c_loop
+
+        compiled = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
+    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
+                     compiled=compiled)
     Y = fl.outputs_from_columns(res.recorded[0])
     X = res.states[0]
-    how = "compiled" if res.compiled else "fused"
+    how = "c" if method == "c" else ("compiled" if res.compiled else "fused")
     if res.code[0]:
         return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
                      signal=res.signal[0], method=how, exc=res.exception)
     return _response(loop, t, Y, X, method=how)
 
-
-def _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin):
-    """``method="c"``: the engine on the loop's generated C step (spherectl.codegen)."""
-    from ..codegen import c_loop
-
-    if U is not None:
-        raise ValueError("method='c' runs closed loops only (no external inputs U)")
-    base = FusedLoop(loop)
-    fl = FusedLoop(loop, param_kernels(base, params)) if params else base
-    if not fl.dt:
-        raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
-    cl = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
-    kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
-    X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
-    check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
-    check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
-    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
-                     compiled=cl)
-    Y = fl.outputs_from_columns(res.recorded[0])
-    X = res.states[0]
-    if res.code[0]:
-        return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
-                     signal=res.signal[0], method="c", exc=res.exception)
-    return _response(loop, t, Y, X, method="c")
 
 
 def _check_max_step(max_step):
@@ -400,6 +386,33 @@ def _check_max_evals(max_evals, n_points):
     return check_count(max_evals, "max_evals")
 
 
+def _solver_class(solver):
+    """The ``scipy.integrate`` ODE solver class named ``solver`` (a ``solve_ivp`` method name or class)."""
+    import scipy.integrate as si
+
+    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
+    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
+        return solver
+    if isinstance(solver, str) and solver in methods:
+        return methods[solver]
+    raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
+                     f"OdeSolver class, got {solver!r}")
+
+
+def _budgeted(cls, max_evals):
+    """``cls`` failing (as ``solve_ivp`` reports a failure) once it has spent ``max_evals`` evaluations; for
+    python-control's simulator, which calls ``solve_ivp`` itself."""
+    class Budgeted(cls):
+        def _step_impl(self):
+            if self.nfev >= max_evals:
+                return False, (f"solver step limit: the {cls.__name__} solver spent its budget of {max_evals} "
+                               f"right-hand-side evaluations by t = {self.t:.6g} s (raise max_evals)")
+            return super()._step_impl()
+
+    Budgeted.__name__ = Budgeted.__qualname__ = f"Budgeted{cls.__name__}"
+    return Budgeted
+
+
 def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     """``solve_ivp(fun, (t[0], t[-1]), x0, t_eval=t, ...)`` step by step, stopped after ``max_evals``
     right-hand-side evaluations (a stiff, diverging loop makes adaptive solvers take ever smaller steps).
@@ -407,16 +420,7 @@ def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
     Returns ``(X, status, message, t_stop, reached)``: ``X`` ``(n_t, nx)``, its first ``reached`` rows
     computed (NaN after); ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
     """
-    import scipy.integrate as si
-
-    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
-    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
-        cls = solver
-    elif isinstance(solver, str) and solver in methods:
-        cls = methods[solver]
-    else:
-        raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
-                         f"OdeSolver class, got {solver!r}")
+    cls = _solver_class(solver)
     kw = {"max_step": max_step} if max_step else {}
     ode = cls(fun, float(t[0]), np.asarray(x0, float), float(t[-1]), rtol=rtol, atol=atol, **kw)
     X = np.full((t.size, np.size(x0)), np.nan)
@@ -482,7 +486,7 @@ def _locate_failure(loop, t, x0, params):
             f"{r.signal!r}"), r
 
 
-def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail):
+def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail, max_evals=None):
     if params:
         fl = fused_for_state(loop)
         if fl is not None:
@@ -490,7 +494,7 @@ def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_ste
     X0v = initial_state(loop, x0, t0=float(t[0]))
     kw = {}
     if not _loop_dt(loop):
-        kw = {"solve_ivp_method": solver,
+        kw = {"solve_ivp_method": _budgeted(_solver_class(solver), _check_max_evals(max_evals, t.size)),
               "solve_ivp_kwargs": {"rtol": rtol, "atol": atol, **({"max_step": max_step} if max_step else {})}}
     with np.errstate(all="ignore"):
         try:

@@ -1,6 +1,10 @@
 """``reproduce()``: run the paper's experiments and write figures, ``results.csv`` and ``report.md``."""
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import tempfile
 import time
 from pathlib import Path
 
@@ -14,7 +18,44 @@ from .paper import (FIGURES, LAMBDA_CONTROLLERS, LAMBDA_DT_MAX, LAMBDAS, SAMPLIN
 from .provenance import provenance_markdown
 from ._tables import md_table
 
-__all__ = ["reproduce", "lyapunov_evidence"]
+__all__ = ["reproduce", "lyapunov_evidence", "MANIFEST"]
+
+#: Written last into the output folder by a finished :func:`reproduce`: the files of that run.
+MANIFEST = "manifest.json"
+_STAGE_PREFIX = ".reproduce-partial-"
+
+
+def _old_outputs(out):
+    """Files of an earlier run in ``out``: those its manifest lists, else the two a run always writes."""
+    try:
+        listed = json.loads((out / MANIFEST).read_text(encoding="utf-8"))["files"]
+        names = [n for n in listed if isinstance(n, str) and os.path.basename(n) == n]
+    except (OSError, ValueError, KeyError, TypeError):
+        names = []
+    return list(dict.fromkeys(["report.md", "results.csv", *names]))
+
+
+def _commit(stage, out, names):
+    """Move a finished run from the staging folder ``stage`` into ``out``.
+
+    The old manifest and ``report.md`` go first and the new ``report.md`` and
+    manifest come last, so a folder holding ``report.md`` with a manifest is a
+    complete run, and an interrupted move never leaves an old report beside
+    new figures. Files of the earlier run that this run does not write are
+    removed.
+    """
+    for name in [MANIFEST, *_old_outputs(out)]:
+        if name not in names or name in (MANIFEST, "report.md"):
+            try:
+                (out / name).unlink()
+            except FileNotFoundError:
+                pass
+    for name in sorted(names, key=lambda n: n == "report.md"):
+        os.replace(stage / name, out / name)
+    tmp = out / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps({"complete": True, "files": sorted(names)}, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, out / MANIFEST)
+    shutil.rmtree(stage, ignore_errors=True)
 
 V_BAND = 0.02  # rad/s, see CLAIM_RULES[4]
 
@@ -52,7 +93,13 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     Parameters
     ----------
     out_dir : str or Path
-        Output folder (created).
+        Output folder (created). The run writes into a hidden staging folder
+        inside it and moves its files into place only when everything has
+        finished, ``report.md`` and :data:`MANIFEST` (the list of the run's
+        files) last; files of an earlier run there are replaced or removed. An
+        interrupted run leaves the earlier results as they were (or, if it is
+        interrupted while moving, no ``report.md``), never a mix that looks
+        complete.
     quick : bool
         Short horizons (1 s), three lambdas and one orientation for the margins, for smoke tests;
         the numbers then are not the published ones.
@@ -80,8 +127,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         ``{"table": [...], "claims": [...], "files": [...], "margins": {...}, "lyapunov": {...},
         "tuned": Table or None}``.
     """
-    from ..analysis.linear import DEFAULT_ORIENTATIONS
-    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
     from . import reproduce_tasks as rt
 
     if tuned not in ("auto", True, False):
@@ -103,8 +148,32 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
         realistic = use_numba() and not quick
     if tuned is True and quick:
         log("tuned comparison not run in quick mode (it needs the full 8 s horizons); drop --quick to run it")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    final = Path(out_dir)
+    final.mkdir(parents=True, exist_ok=True)
+    for old in final.glob(_STAGE_PREFIX + "*"):  # left by an interrupted run
+        shutil.rmtree(old, ignore_errors=True)
+    # everything is written into a staging folder and moved into place when the run finished (_commit)
+    out = Path(tempfile.mkdtemp(prefix=_STAGE_PREFIX, dir=final))
+    try:
+        res = _run(out, quick, log, actuator, run_tuned, jobs, realistic)
+    except BaseException:
+        shutil.rmtree(out, ignore_errors=True)
+        raise
+    names = list(dict.fromkeys(os.path.relpath(f, out) for f in res["files"]))
+    if any(os.sep in n or n.startswith(".") for n in names):  # pragma: no cover - every task writes into out
+        raise RuntimeError(f"reproduce wrote files outside its output folder's top level: {names}")
+    _commit(out, final, names)
+    res["files"] = [str(final / n) for n in names] + [str(final / MANIFEST)]
+    log(f"wrote {len(names)} files to {final}")
+    return res
+
+
+def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
+    """The experiments of :func:`reproduce`, every file written into ``out``."""
+    from ..analysis.linear import DEFAULT_ORIENTATIONS
+    from ..plotting import plot_actuator_limits, plot_comparison, save_figure, scenario_title
+    from . import reproduce_tasks as rt
+
     T, t0 = (1.0, 0.5) if quick else (8.0, 4.0)
     start = time.perf_counter()
 
@@ -246,7 +315,6 @@ def reproduce(out_dir="results", *, quick=False, log=print, actuator=True, tuned
     (out / "report.md").write_text(report + real_md + tuned_md + "\n"
                                    + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))
-    note(f"wrote {len(files)} files to {out}")
     return {"table": rows, "claims": claims, "files": files, "margins": margins, "lyapunov": lyap, "tuned": cmp,
             "realistic": real_rows}
 
@@ -262,10 +330,86 @@ def _plan_line(quick, run_tuned, actuator, jobs, realistic=False):
              "FIS"] + (["coil-current limits"] if actuator else []) + (["tuned comparison"] if run_tuned else []) + (["realistic sensing and drive"] if realistic else [])
     what = ("quick smoke run (1 s horizons): " if quick else "") + ", ".join(parts)
     if use_numba():
-        engine = "engine: compiled loop step (numba); compiling the loop steps (first run only, then cached)"
+        engine = "engine: compiled loop step (numba); " + _compile_note()
     else:
         engine = "engine: NumPy (install the 'fast' extra for the compiled loop step)"
     return f"running {what}; {engine}"
+
+
+#: Caption of each figure ``reproduce`` writes (report.md lists them in this order).
+FIGURE_CAPTIONS = {
+    "fig1_proposed_nominal": "Fig. 1: `proposed` on the nominal plant, 20 deg circle: desired vs actual angles, "
+                             "tracking error and torque per axis.",
+    "fig2_smc_uncertain_noise": "Fig. 2: `smc` with plant inertias +30 % and 40 % noise torque.",
+    "fig3_proposed_uncertain_noise": "Fig. 3: `proposed` with plant inertias +30 % and 40 % noise torque.",
+    "shaft_path": "The shaft tip on the sphere (3-D) for Fig. 1's run: reference circle and the path from the "
+                  "start marker.",
+    "compare_rms": "RMS tracking error (deg) of every preset in the four conditions (log scale).",
+    "compare_chatter": "Torque total variation per second (N m/s, chattering) of every preset in the four "
+                       "conditions.",
+    "lambda_sweep_proposed": "Lambda sweep of `proposed` from the surface: convergence time into 0.5 deg against "
+                             "lambda, with the ideal sliding time ln(10)/lambda.",
+    "lambda_sweep_proposed-adaptive": "Lambda sweep of `proposed-adaptive`, with the ideal ln(10)/lambda.",
+    "lambda_sweep_smc-bl": "Lambda sweep of `smc-bl`, with the ideal ln(10)/lambda.",
+    "fis_surface": "Control surface of the paper's FIS (Table 1) on its normalised universes.",
+    "torque_capability": "Torque capability radius (N m) of the default PM layout over shaft orientations.",
+    "actuator_limits": "Tracking with the coil-current limit i_max: RMS error against the limit.",
+}
+ACTUATOR_FIGURES = ("torque_capability", "actuator_limits")
+
+
+def _gain_text(v):
+    """A gain for the report: 4 significant digits (per entry of a list or array)."""
+    if isinstance(v, (list, tuple, np.ndarray)):
+        vals = np.asarray(v, dtype=object).ravel().tolist()
+        if len(vals) and all(x == vals[0] for x in vals):
+            return _gain_text(vals[0])
+        return "[" + ", ".join(_gain_text(x) for x in vals) + "]"
+    if isinstance(v, (bool, np.bool_, str)) or v is None:
+        return str(v)
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return f"{float(v):.4g}"
+    return str(v)
+
+
+def _plain_doc(doc):
+    """A builder's docstring as report text: its first paragraph, reST roles and literals as Markdown code."""
+    import re
+
+    text = (doc or "").strip().split("\n\n")[0]
+    text = re.sub(r":\w+:`~?([^`]+)`", lambda m: "`" + m.group(1).split(".")[-1] + "`", text)  # :func:`~a.b` -> `b`
+    text = text.replace("``", "`")
+    # ERRATA: the documentation page of the paper's misprints (results/ beside docs/ in a source checkout)
+    text = re.sub(r"\bERRATA\b", "[ERRATA](../docs/errata.md)", text)
+    return " ".join(text.split())
+
+
+def _sweep_outcome(m):
+    """``simulation`` (finished / failed) and ``outcome`` (converged / unstable) of a lambda-sweep row."""
+    finished = m.get("status") == "ok"
+    return {"simulation": "finished" if finished else str(m.get("status", "failed")),
+            "outcome": "unstable" if (m.get("unstable") or not finished) else "converged"}
+
+
+def _compile_note():
+    """Whether this run compiles its loop steps (an empty step cache: the first run on a machine) or reuses them."""
+    import glob
+    import os
+
+    try:
+        from ..sim.compiled.codegen import cache_dir
+
+        d = cache_dir()
+        cached = glob.glob(os.path.join(d, "spherectl_loop_*.py"))
+    except (ImportError, OSError):
+        d, cached = None, []
+    if not cached:
+        return ("compiling the loop steps (first run only: about a minute, then cached"
+                + (f" in {d}" if d else "") + ")")
+    return (f"reusing the {len(cached)} compiled loop steps cached in {d} (a loop structure not among them: "
+            "compiling the loop steps (first run only))")
 
 
 def _tuned_section(table, markdown):
@@ -330,8 +474,8 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
              f"metrics over t >= {t0:g} s; sampled-data loop at 1 kHz (plant: ZOH + RK4).\n")
     s.append("- Uncertainty: plant inertias 30 % above the controllers' nominal model. Noise: band-limited white "
              "noise torque, sample time 10 ms, variance 40 % of the mean-square ideal input torque per axis, seed 1.\n")
-    s.append("- Gains (presets, SI): " + "; ".join(
-        f"`{k}`: " + ", ".join(f"{g}={v}" for g, v in vals.items() if v is not None and g != "fis")
+    s.append("- Gains (presets, SI, 4 significant digits): " + "; ".join(
+        f"`{k}`: " + ", ".join(f"{g}={_gain_text(v)}" for g, v in vals.items() if v is not None and g != "fis")
         for k, vals in DEFAULT_GAINS.items()) + ".\n")
     from ..controllers import Envelope
     from ..controllers.presets import BUILDERS
@@ -339,7 +483,7 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     env = Envelope.default()
     for k in FUZZY_PRESETS:
         g = DEFAULT_GAINS[k]
-        doc = " ".join((BUILDERS[k].__doc__ or "").split())
+        doc = _plain_doc(BUILDERS[k].__doc__)
         e_max = float(env.e_max[0]) if g["e_max"] is None else float(np.max(g["e_max"]))
         s.append(f"- `{k}`: {doc} FIS scaled from the design envelope (`Envelope.default()`, `fuzzy_scaling`): "
                  f"e_max = {e_max:g} rad, edot_max = lam e_max = {g['lam'] * e_max:g} rad/s, output edge tau_max = "
@@ -384,11 +528,15 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     for ctrl, res in lam_results.items():
         s.append(f"\n## Lambda sweep ({ctrl}, starting on the surface: 5 deg error, velocity error -lambda e0, "
                  "nominal plant)\n\n")
-        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics} for r in res],
-                           ["lambda", "status", "unstable", "t_conv", "t_ideal", "final_e_deg"],
+        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics, **_sweep_outcome(r.metrics)}
+                            for r in res],
+                           ["lambda", "simulation", "outcome", "t_conv", "t_ideal", "final_e_deg"],
                            {"t_conv": "{:.4g}", "t_ideal": "{:.4g}", "final_e_deg": "{:.4g}"}))
     s.append("\nt_ideal = ln(10)/lambda: the ideal sliding motion e0 exp(-lambda t) from 5 deg into 0.5 deg. "
-             "`unstable` counts a run that diverged, ended above its initial error or never entered the band.\n")
+             "`simulation`: whether the simulation ran to its end (*finished*) or stopped on a numerical failure. "
+             "`outcome`: *converged* (entered the 0.5 deg band and stayed below its initial error) or *unstable* "
+             "(diverged, ended above its initial error or never entered the band; `final_e_deg` then says how "
+             "far off it ended).\n")
     s.append("\n### What limits lambda\n\n")
     from ..controllers import Envelope
 
@@ -451,8 +599,7 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
                  "circle's radius: *yes* below 10 % of it, *poor* below the radius, *lost* above it.\n\n")
         s.append(_md_table(act_rows, ["controller", "i_max", "status", "tracking", "rms_e_deg", "max_tau"],
                            {"rms_e_deg": "{:.4g}", "max_tau": "{:.3g}"}))
-    s.append("\n## Figures\n\n" + "".join(f"- ![{n}]({n}.png)\n" for n in (
-        "fig1_proposed_nominal", "fig2_smc_uncertain_noise", "fig3_proposed_uncertain_noise", "shaft_path",
-        "compare_rms", "compare_chatter", "lambda_sweep_proposed", "lambda_sweep_proposed-adaptive",
-        "lambda_sweep_smc-bl", "fis_surface", "torque_capability", "actuator_limits")))
+    figs = [(n, c) for n, c in FIGURE_CAPTIONS.items() if cap is not None or n not in ACTUATOR_FIGURES]
+    s.append("\n## Figures\n\n" + "".join(f"**{n}** ([png]({n}.png), [svg]({n}.svg)): {c}\n\n![{c}]({n}.png)\n\n"
+                                            for n, c in figs))
     return "".join(s)

@@ -5,6 +5,7 @@ import numpy as np
 
 from ..._backend import numba_available, use_numba
 from .registry import NotCompilable
+from .threads import run_rows
 
 __all__ = ["compile_loop", "CompiledLoop", "simulate_compiled", "FAILURE_CODES"]
 
@@ -49,8 +50,8 @@ class CompiledLoop:
         self._args = {}
         from .codegen import compiled_step
 
-        self._serial = compiled_step(spec, parallel=False)
-        self._parallel = None
+        # one compiled variant for every N: rows are split over threads (see threads()), not prange
+        self._step = compiled_step(spec, parallel=False)
 
     @property
     def nx(self):
@@ -76,24 +77,13 @@ class CompiledLoop:
                         args.append(v)
                 if blk.gather[0] == "matrix":
                     args.append(vals[-1])
-            self._args = {N: tuple(args)}  # keep one batch size (memory)
+            # read-only views throughout: the unbatched loop's arrays are frozen (read-only) while a
+            # re-stacked spec's are fresh, and numba types the two differently. One type for every N:
+            # the one compiled step serves every batch size without a second compilation.
+            self._args = {N: tuple(_readonly(a) for a in args)}  # keep one batch size (memory)
         return self._args[N]
 
-    def _runner(self, N):
-        if N == 1:
-            return self._serial
-        if self._parallel is None:
-            import numba
-
-            if numba.config.NUMBA_NUM_THREADS < 2:
-                self._parallel = self._serial
-            else:
-                from .codegen import compiled_step
-
-                self._parallel = compiled_step(self.spec, parallel=True)
-        return self._parallel
-
-    def run_block(self, t_block, x, out_cols, *, last=False, states=None):
+    def run_block(self, t_block, x, out_cols, *, last=False, states=None, metrics=None, metric_cols=None, k0=0):
         """Run the steps at the times ``t_block`` on every row of ``x``.
 
         Step ``k`` (python-control's sampled semantics): checks on ``x_k``,
@@ -115,6 +105,11 @@ class CompiledLoop:
         states : ndarray (N, nb, nx), optional
             Filled with the states ``x_k`` at every step of the block (NaN
             from a row's failure on); C-contiguous float64.
+        metrics : StreamingMetrics, optional
+            Metrics of ``N`` rows, accumulated inside the step from the
+            columns ``metric_cols`` of ``Y`` (``e`` then ``tau``, ``C`` each);
+            ``k0``: index of ``t_block[0]`` in ``metrics.t``. A failing row's
+            metrics are meaningless (the caller discards them).
 
         Returns
         -------
@@ -158,9 +153,21 @@ class CompiledLoop:
                 raise ValueError(f"states must be a C-contiguous float64 array of shape {(N, nb, self.nx)}")
         code = np.zeros(N, np.int8)
         kfail = np.full(N, -1, np.int64)
+        if metrics is not None:
+            mcols = np.ascontiguousarray(metric_cols, dtype=np.int64)
+            if metrics.R != N or mcols.shape != (2 * metrics.C,):
+                raise ValueError(f"metrics must be for {N} rows with 2 x {metrics.C} metric_cols, got "
+                                 f"{metrics.R} rows and {mcols.shape}")
+            # a tile of DFT weights shared by the rows pays off for many rows; a few read the tables
+            mk0, origin, hf, MS, MX, MW, MCOS, MSIN, mb0 = metrics.compiled_args(int(k0), nb, tile=N >= TILE_ROWS)
+            mon, mt = True, metrics.t
+        else:
+            mon, mcols, mk0, origin, hf, mt, mb0 = False, _NO_COLS, 0, 0.0, False, _NO_T, 1
+            MS, MX, MW, MCOS, MSIN = _NO_S, _NO_X, _NO_W, _NO_T, _NO_T
         if nb:
-            self._runner(N)(tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
-                            *args)
+            fixed = (tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
+                     mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW, MCOS, MSIN, int(mb0)) + args
+            run_rows(self._step, N, fixed)
         return Yrec, code, kfail
 
     def source(self, parallel=False):
@@ -176,6 +183,22 @@ class CompiledLoop:
             return None if fl.output_matrix is not None else np.asarray(fl.output_cols, np.int64)
         sel = fl._select
         return None if sel is None else np.arange(self.ny)[sel]
+
+
+def _readonly(a):
+    if isinstance(a, np.ndarray) and a.flags.writeable:
+        a = a.view()
+        a.flags.writeable = False
+    return a
+
+
+#: Rows from which a block's DFT weights are built once as a tile (fewer rows read them from the tables).
+TILE_ROWS = 64
+_NO_COLS = np.zeros(0, np.int64)
+_NO_T = np.zeros(1)
+_NO_S = np.zeros((0, 0))
+_NO_X = np.zeros((0, 0, 0))
+_NO_W = np.zeros((0, 0))
 
 
 def compile_loop(fused, *, qdot_max=None, cos_margin=None):

@@ -185,7 +185,7 @@ def test_batched_conditions_give_the_same_numbers_as_solo_runs():
     # a lambda sweep batches too (lam moves surface.lam, surface_f.lam and the FIS scaling k_d together)
     from spherectl.experiments import convergence_evidence, lambda_scenarios
 
-    lam = lambda_scenarios("proposed", (5.0, 40.0, 2560.0), T=0.5)
+    lam = lambda_scenarios("proposed", (5.0, 40.0, 2560.0), T=0.5, sampling=True)  # 2560: a failing run
     for a, b in zip(run_table(lam, batch=False), run_table(lam)):
         assert convergence_evidence(a) == convergence_evidence(b)
         if a.response is not None:

@@ -9,7 +9,7 @@ from spherectl.cli import main
 def test_tune_twice_gives_the_same_file(tmp_path, capsys):
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for out in (a, b):
-        assert main(["tune", "--preset", "ctc", "--budget", "10", "--seed", "3", "--provisional",
+        assert main(["tune", "--preset", "ctc", "--budget", "10", "--seed", "3", "--provisional", "--train", "circle",
                      "--train-scenarios", "2", "--offset-scenarios", "1", "--horizon", "1", "--out", str(out)]) == 0
     assert a.read_text() == b.read_text()
     doc = json.loads(a.read_text())

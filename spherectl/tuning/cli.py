@@ -68,7 +68,7 @@ def add_tune_command(subparsers, formatter_class=argparse.RawDescriptionHelpForm
     t.add_argument("--note", default="", help="free text stored in the provenance")
     t.add_argument("--scheduler", default=None, help="Dask scheduler address to run the batches on")
     t.add_argument("--train", choices=("families", "circle"), default="families",
-                   help="training set: 'families' (default: family_training_sets, 20 scenarios over four reference "
+                   help="training set: 'families' (default: family_training_sets, 16 scenarios over four reference "
                         "families and the envelope's plant box) or 'circle' (the paper's circle, training_sets; "
                         "--train-scenarios, --offset-scenarios and --horizon apply to it)")
     t.add_argument("--train-scenarios", type=_int_at_least(1, "train-scenarios"), default=8,

@@ -401,7 +401,7 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
 
 
 def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progress=None, status="final",
-                 note=""):
+                 note="", wall_time=False):
     """Tune several presets with the same budget and seed; return the tuned-gains document.
 
     The document is what :mod:`spherectl.data` ships and loads
@@ -417,6 +417,9 @@ def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progr
         ``"provisional"`` ones never do.
     note : str
         Free text stored in the provenance.
+    wall_time : bool
+        Store each preset's tuner wall time (s) in its provenance (``wall_time_s``); off by default so that
+        the same seed writes the same file.
     """
     from .._version import __version__
     from ..data import FINAL, PROVISIONAL
@@ -433,7 +436,7 @@ def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progr
         wall = time.perf_counter() - t0
         objective_desc = r.objective_description
         out[p] = {"gains": r.gains, "objective": r.objective, "status": status,
-                  "provenance": {**r.provenance(), "wall_time_s": round(wall, 1)}}
+                  "provenance": {**r.provenance(), **({"wall_time_s": round(wall, 1)} if wall_time else {})}}
     return {"provenance": {"budget": int(budget), "seed": int(seed), "objective": objective_desc,
                            "version": __version__, "status": status, "note": note,
                            "command": f"spherectl tune --preset {','.join(presets)} --budget {budget} --seed {seed}"},

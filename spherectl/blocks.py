@@ -18,6 +18,7 @@ parameter of the same name (see :class:`KernelSystem`).
 """
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 
 import control
@@ -26,7 +27,7 @@ import numpy as np
 from ._validation import as_field, check_dt, check_field, check_name
 
 __all__ = ["Kernel", "KernelSystem", "make_block", "signal_names", "kernel_param_fields", "param", "port", "Port",
-           "ParamSpec"]
+           "ParamSpec", "resolve_key", "resolve_params", "check_one_source", "KernelLoop", "params_checked"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +47,10 @@ class ParamSpec:
         Shapes the block (a law name, a count): neither batches nor ``params`` may change it.
     shared : str or None
         Loop-wide parameter name this field holds (``"lam"``), see :attr:`Kernel.shared`.
+    table : bool
+        An array of any shape (e.g. initial consequents ``(3, R)``), not a scalar.
+    below : float or None
+        Strict upper bound of every value (e.g. a circle's radius below the Euler singularity).
     choices : tuple or None
         Allowed values of a structural field.
     doc : str
@@ -58,13 +63,17 @@ class ParamSpec:
     shared: str = None
     choices: tuple = None
     doc: str = ""
+    below: float = None
+    table: bool = False
 
 
 _META = "spherectl"
+#: True while :meth:`Kernel.batched` / :meth:`Kernel.with_fields` build a copy (stacked values allowed).
+_STACKING = contextvars.ContextVar("spherectl_stacking", default=False)
 
 
 def param(*, axis=False, rule=None, default=dataclasses.MISSING, static=False, structural=False, shared=None,
-          choices=None, doc=""):
+          choices=None, doc="", below=None, table=False):
     """Declare a kernel field: a ``dataclasses.field`` carrying a :class:`ParamSpec`.
 
     The declaration is the one source of the field's validation: the kernel's
@@ -91,7 +100,7 @@ def param(*, axis=False, rule=None, default=dataclasses.MISSING, static=False, s
     ValueError: Gain.k must be > 0 (finite), got -1.0
     """
     spec = ParamSpec(bool(axis), rule, bool(static), bool(structural), shared,
-                     tuple(choices) if choices is not None else None, doc)
+                     tuple(choices) if choices is not None else None, doc, below, bool(table))
     if rule is not None and rule not in _validation_rules():
         raise ValueError(f"param rule must be one of {_validation_rules()}, got {rule!r}")
     kw = {"metadata": {_META: spec}}
@@ -218,14 +227,26 @@ class Kernel:
         decl = type(self).declared
         if not decl:
             return
+        stacked = _STACKING.get()
         for f, spec in decl.items():
             v = getattr(self, f)
-            label = f"{type(self).__name__}.{f}"
+            label = f
             if spec.structural:
                 if spec.choices is not None and v not in spec.choices:
                     raise ValueError(f"{label} must be one of {spec.choices}, got {v!r}")
                 continue
-            object.__setattr__(self, f, as_field(v, label, spec.rule, axis=spec.axis))
+            v = as_field(v, label, spec.rule, axis=spec.axis) if not spec.table else \
+                (check_field(v, label, spec.rule) if spec.rule else v)
+            if (not stacked and not spec.table and (spec.axis or spec.rule is not None)
+                    and np.ndim(v) > (1 if spec.axis else 0)):
+                # one scenario's value (stacks over a batch come through Kernel.batched)
+                if spec.axis:
+                    raise ValueError(f"{label} must be a scalar or have 3 entries (one per axis), got shape "
+                                     f"{np.shape(v)}")
+                raise TypeError(f"{label} must be a real number, got an array of shape {np.shape(v)} (stack "
+                                "values over scenarios with a batch)")
+            object.__setattr__(self, f, v)
+            self._check_bounds(f, spec, v, label)
 
     # ------------------------------------------------------------ elementwise laws
     def law_function(self, kind):
@@ -317,26 +338,46 @@ class Kernel:
         return [f.name for f in dataclasses.fields(self)] if dataclasses.is_dataclass(self) else []
 
     def check_fields(self, fields, *, where=None, batched=False):
-        """Check new field values against :attr:`constraints` and :attr:`unbatchable`.
+        """Check new field values against the declarations (:func:`param`), :attr:`constraints` and :attr:`unbatchable`.
 
         ``where`` names the values in error messages (default the field name),
-        e.g. ``"switching.K"``. Raises ``KeyError`` for unknown fields and
-        ``ValueError`` for values that break a constraint.
+        e.g. ``"switching.K"``. Structural fields and sample times (rule
+        ``"dt"``) cannot be changed at all; static fields cannot vary over a
+        batch. Raises ``KeyError`` for unknown fields and ``ValueError`` for
+        values that break a declaration.
         """
         names = self.field_names()
+        decl = type(self).declared
         for f, v in fields.items():
             label = f"{where}.{f}" if where else f
             if f not in names:
                 raise KeyError(f"{label}: {type(self).__name__} has no field {f!r}; fields: {names}")
+            spec = decl.get(f)
+            if spec is not None and (spec.structural or spec.rule == "dt") and not batched:
+                what = "the block's sample time" if spec.rule == "dt" else "a structural field (it shapes the block)"
+                raise ValueError(f"{label} is {what}: params and batches cannot change it; build the block "
+                                 f"with the {f} you need")
             if batched and (f in self.unbatchable or isinstance(getattr(self, f), (str, bool))):
                 raise ValueError(f"{label} cannot vary over a batch (one value for every scenario); "
                                  f"build the loop with the {f} you need")
-            rule = self.constraints.get(f)
-            if rule is not None:
-                check_field(v, label, rule)
+            if spec is not None:
+                as_field(v, label, spec.rule, axis=spec.axis)
+                self._check_bounds(f, spec, v, label)
+            else:
+                rule = self.constraints.get(f)
+                if rule is not None:
+                    check_field(v, label, rule)
             check = getattr(self, "check_value", None)
             if check is not None:
                 check(f, v, label)
+
+    @staticmethod
+    def _check_bounds(f, spec, v, label):
+        if spec.below is not None:
+            arr = np.asarray(v, float)
+            if np.any(~(arr < spec.below)):
+                raise ValueError(f"{label} must be < {spec.below:.6g}" + (f" ({spec.doc})" if spec.doc else "")
+                                 + f", got {arr[~(arr < spec.below)].flat[0]!r}")
 
     def batched(self, **fields):
         """Copy with some fields replaced by arrays stacked over a batch axis.
@@ -347,7 +388,11 @@ class Kernel:
         the constructors' arguments (:attr:`constraints`, :attr:`unbatchable`).
         """
         self.check_fields(fields, batched=True)
-        return dataclasses.replace(self, **fields)
+        tok = _STACKING.set(True)
+        try:
+            return dataclasses.replace(self, **fields)
+        finally:
+            _STACKING.reset(tok)
 
     def with_fields(self, where=None, **fields):
         """Copy with fields replaced by single (unbatched) values, checked like :meth:`batched`."""
@@ -359,7 +404,11 @@ class Kernel:
             if isinstance(base, np.ndarray):
                 v = np.broadcast_to(np.asarray(v, float), base.shape).copy()
             out[f] = v
-        return dataclasses.replace(self, **out)
+        tok = _STACKING.set(True)  # the kernel itself may be stacked over a batch
+        try:
+            return dataclasses.replace(self, **out)
+        finally:
+            _STACKING.reset(tok)
 
     # ------------------------------------------------------------ simulation hooks
     def initial_state(self):
@@ -449,9 +498,10 @@ class KernelSystem(control.NonlinearIOSystem):
 def kernel_param_fields(kernel, block, params):
     """Fields of ``kernel`` (in the block called ``block``) set by a ``params`` mapping.
 
-    Keys are ``"block.field"`` or bare loop-wide names of :attr:`Kernel.shared`;
-    keys for other blocks are ignored; a bare key naming one of this kernel's
-    fields but not declared loop-wide raises ``ValueError``.
+    The one resolver (:func:`resolve_params`) applied to this block alone:
+    keys are ``"block.field"`` or bare loop-wide names of :attr:`Kernel.shared`;
+    keys for other blocks are ignored here (a loop built by
+    :func:`spherectl.closed_loop` checks every key against all its blocks first).
 
     Examples
     --------
@@ -460,24 +510,175 @@ def kernel_param_fields(kernel, block, params):
     >>> sorted(kernel_param_fields(kern, "surface", {"lam": 5.0, "switching.K": 1.0}))
     ['lam']
     """
-    names = kernel.field_names()
+    return resolve_params([block], [kernel], params, partial=True).get(0, {})
+
+
+def _holders(kernels):
+    """``{loop_parameter: [(block index, field), ...]}`` from the kernels' ``shared`` declarations."""
     out = {}
-    for key, v in dict(params).items():
-        if not isinstance(key, str):
-            raise TypeError(f"params keys must be strings ('block.field' or a loop-wide name), got {key!r}")
-        blk, dot, field = key.partition(".")
-        if dot:
-            if blk == block:
-                if field not in names:
-                    raise KeyError(f"params key {key!r}: block {block!r} ({type(kernel).__name__}) has no field "
-                                   f"{field!r}; fields: {names}")
-                out[field] = v
-        elif key in kernel.shared:
-            out[kernel.shared[key]] = v
-        elif key in names:
-            raise ValueError(f"params key {key!r} is ambiguous: name the block, e.g. {block + '.' + key!r} "
-                             "(only loop-wide names such as 'lam' may be given bare)")
+    for i, k in enumerate(kernels):
+        for name, field in getattr(k, "shared", {}).items():
+            out.setdefault(name, []).append((i, field))
     return out
+
+
+def _linked(kernels, holders):
+    """Whether the holders of one loop-wide parameter hold equal values (then they are one parameter)."""
+    vals = [np.asarray(getattr(kernels[i], f), float) for i, f in holders]
+    return len(vals) > 1 and all(v.shape == vals[0].shape and np.array_equal(v, vals[0]) for v in vals[1:])
+
+
+def resolve_key(names, kernels, key, *, partial=False):
+    """``[(block index, field), ...]`` set by one parameter key, in a loop of blocks ``names``/``kernels``.
+
+    Keys: ``"block.field"``; a bare loop-wide name declared in :attr:`Kernel.shared`
+    (``"lam"``: every holder); ``"a.f+b.g"``: several at once. A loop-wide
+    name is refused where another block *derived* fields from it at
+    construction (:attr:`Kernel.derived_from`). With ``partial`` (one block
+    seen alone) keys of other blocks and unknown bare names are skipped
+    instead of refused.
+
+    Raises
+    ------
+    KeyError
+        Unknown block, field or bare name (the message lists what exists).
+    ValueError
+        A loop-wide name that a block derived fields from.
+    """
+    if not isinstance(key, str) or not key:
+        raise TypeError(f"params keys must be 'block.field' strings or loop-wide names, got {key!r}")
+    shared = _holders(kernels)
+    out = []
+    for path in key.split("+"):
+        path = path.strip()
+        block, dot, field = path.partition(".")
+        if not dot:
+            if path in shared:
+                derived = [names[i] for i, k in enumerate(kernels) if path in getattr(k, "derived_from", ())]
+                if derived:
+                    raise ValueError(f"{path!r} also set fields of block(s) {derived} at construction (e.g. a fuzzy "
+                                     f"scaling derived from it), which a batch cannot re-derive; build one loop per "
+                                     f"value with the constructors and batch them with spherectl.stack_loops(loops)")
+                out.extend(shared[path])
+                continue
+            owners = [names[i] for i, k in enumerate(kernels) if path in k.field_names()]
+            if partial and not owners:
+                continue
+            hint = f"; blocks with a field {path!r}: {owners} (use e.g. {owners[0] + '.' + path!r})" if owners else ""
+            raise KeyError(f"key {path!r} must be 'block.field' or a loop-wide name "
+                           f"({sorted(shared) or 'none in this loop'}){hint}")
+        if block not in names:
+            if partial:
+                continue
+            raise KeyError(f"key {path!r}: no block {block!r} in the loop; blocks: {list(names)}")
+        i = list(names).index(block)
+        k = kernels[i]
+        if field not in k.field_names():
+            raise KeyError(f"key {path!r}: block {block!r} ({type(k).__name__}) has no field {field!r}; "
+                           f"fields: {k.field_names()}")
+        out.append((i, field))
+    return out
+
+
+def check_one_source(names, kernels, targets):
+    """Refuse setting only some holders of a linked loop-wide parameter (``targets``: set of (block, field))."""
+    for name, holders in _holders(kernels).items():
+        if not _linked(kernels, holders):
+            continue
+        hit = [h for h in holders if h in targets]
+        if hit and len(hit) < len(holders):
+            given = [f"{names[i]}.{f}" for i, f in hit]
+            every = "+".join(f"{names[i]}.{f}" for i, f in holders)
+            raise ValueError(f"{given} set only part of the loop-wide parameter {name!r}, which is also held by "
+                             f"{[f'{names[i]}.{f}' for i, f in holders if (i, f) not in hit]}: the blocks would "
+                             f"disagree. Use the key {name!r} (or {every!r}) to set it once for every holder")
+
+
+def resolve_params(names, kernels, params, *, partial=False, check=True):
+    """``{block index: {field: value}}`` set by an (unbatched) ``params`` mapping: the one resolver.
+
+    Used by python-control's ``params`` (``input_output_response``,
+    ``linearize``: a loop from :func:`spherectl.closed_loop` checks the whole
+    dict against all its blocks before python-control hands it to them),
+    :func:`spherectl.simulate`, batches and sweeps (:mod:`spherectl.sim.scenarios`).
+    Keys as :func:`resolve_key`; setting one holder of a linked loop-wide
+    parameter is refused; with ``check`` every value is checked against its
+    field's declaration (:meth:`Kernel.check_fields`), the message naming the key.
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> loop = sc.closed_loop(sc.spherical_motor(dt=1e-3), sc.references.circle(0.3, 4.0, dt=1e-3),
+    ...                       sc.controller("smc", dt=1e-3))
+    >>> names = [s.name for s in loop.syslist]
+    >>> kernels = [s.kernel for s in loop.syslist]
+    >>> {names[i]: sorted(f) for i, f in resolve_params(names, kernels, {"lam": 5.0}).items()}
+    {'surface': ['lam'], 'equivalent': ['kd']}
+    >>> resolve_params(names, kernels, {"swtching.K": 1.0})
+    Traceback (most recent call last):
+    ...
+    KeyError: "params key 'swtching.K': no block 'swtching' in the loop; blocks: ['reference', 'error', \
+'surface', 'equivalent', 'switching', 'sum', 'actuator', 'motor']"
+    """
+    if not params:
+        return {}
+    if not hasattr(params, "items"):
+        raise TypeError(f"params must be a dict ('block.field' or loop-wide names to values), got "
+                        f"{type(params).__name__}")
+    fields, targets, keys = {}, set(), {}
+    for key, v in dict(params).items():
+        if isinstance(key, str) and (key == "x0" or key.startswith("x0.")):
+            raise KeyError(f"params key {key!r}: initial states go in x0=, not params")
+        try:
+            hits = resolve_key(names, kernels, key, partial=partial)
+        except KeyError as exc:
+            raise KeyError(f"params key {exc.args[0][4:] if exc.args[0].startswith('key ') else exc.args[0]}") \
+                from None
+        for i, field in hits:
+            fields.setdefault(i, {})[field] = v
+            targets.add((i, field))
+            keys[(i, field)] = key
+    if not partial:
+        check_one_source(names, kernels, targets)
+    if check:
+        for i, fs in fields.items():
+            try:
+                kernels[i].check_fields(fs, where=names[i])
+            except (ValueError, TypeError, KeyError) as exc:
+                given = sorted({keys[(i, f)] for f in fs})
+                msg = exc.args[0] if exc.args else str(exc)
+                raise type(exc)(f"params {given}: {msg}") from None
+    return fields
+
+
+class KernelLoop(control.InterconnectedSystem):
+    """A ``control.InterconnectedSystem`` of spherectl blocks that checks python-control ``params``.
+
+    python-control hands one flat ``params`` dict to every subsystem, each
+    reading what it knows, so a misspelt key (``"swtching.K"``), a key no
+    block declares (``"lamda"``) or one holder of a loop-wide gain
+    (``"surface.lam"``) would be ignored without a word. This loop resolves
+    the whole dict with :func:`resolve_params` (the same resolver as
+    :func:`spherectl.simulate`, batches and sweeps) before python-control
+    splits it. :func:`spherectl.closed_loop` returns loops of this class.
+    """
+
+    def _update_params(self, params):
+        if params and params is not getattr(self, "_checked", None):
+            merged = dict(self.params)
+            merged.update(params)
+            kern = [s for s in self.syslist if isinstance(s, KernelSystem)]
+            others = [s for s in self.syslist if not isinstance(s, (KernelSystem, control.StateSpace))]
+            resolve_params([s.name for s in kern], [s.kernel for s in kern], merged, partial=bool(others))
+            self._checked = params  # python-control passes the same dict at every evaluation of a run
+        super()._update_params(params)
+
+
+def params_checked(loop):
+    """``loop`` (a ``control.InterconnectedSystem``) as a :class:`KernelLoop`, which checks ``params`` keys."""
+    if isinstance(loop, control.InterconnectedSystem) and not isinstance(loop, KernelLoop):
+        loop.__class__ = KernelLoop
+    return loop
 
 
 def signal_names(base, n=3):

@@ -12,6 +12,7 @@ import control
 import numpy as np
 
 from ._validation import check_dt
+from .blocks import params_checked
 from .controllers import Controller, torque_saturation
 
 __all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop"]
@@ -226,8 +227,8 @@ def _wire(blocks, name, dt=None):
             raise _continuous_sign_error(rough)
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    return check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
-                                           check_unused=False, dt=common_dt))
+    return check_loop(params_checked(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs,
+                                                          name=name, check_unused=False, dt=common_dt)))
 
 
 def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None):

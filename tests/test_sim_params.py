@@ -64,7 +64,7 @@ def test_ambiguous_or_unknown_params_are_refused_loudly():
     loop = loop_for()
     with pytest.raises(KeyError, match="switching.K"):
         sc.simulate(loop, 0.01, params={"K": 0.01})
-    with pytest.raises(ValueError, match="ambiguous"):
+    with pytest.raises(KeyError, match="switching.K"):  # the same resolver and answer on python-control's path
         control.input_output_response(loop, [0, DT], 0, X0=sc.sim.initial_state(loop), params={"K": 0.01})
     with pytest.raises(KeyError, match="no field"):
         sc.simulate(loop, 0.01, params={"switching.gain": 0.01})

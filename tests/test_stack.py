@@ -1,8 +1,11 @@
 """stack_loops: candidate loops -> one loop + scenario set; equals running each loop alone."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 import spherectl as sc
+from spherectl.controllers.surface import FilteredDerivativeKernel
 from spherectl.sim.stack import stack_loops
 
 DT = 1e-3
@@ -73,9 +76,36 @@ def test_derived_initial_states_are_stacked():
 
 
 @pytest.mark.parametrize("n", [2, 3])
-def test_kernels_that_do_not_batch_a_field_are_refused(n):
-    """A scalar tau_f stacked as (N,) would broadcast along the axes of (N, 3) signals (silently wrong for N = 3)."""
+def test_scalar_fields_stacked_over_a_batch_equal_separate_runs(n):
+    """The filter's scalar tau_f, stacked as (N,), reaches its law as (N, 1): each row equals its own loop."""
     loops = [loop("proposed", tau_f=t) for t in (0.05, 0.1, 0.2)[:n]]
+    base, scen = stack_loops(loops)
+    assert list(scen) == ["edot_filter.tau_f"]
+    res = sc.run_batch(base, 0.3, scen, hf=False)
+    for i, lp in enumerate(loops):
+        alone = sc.run_batch(lp, 0.3, n=1, hf=False)
+        np.testing.assert_array_equal(res.metrics["e_rms_total"][i], alone.metrics["e_rms_total"][0])
+
+
+@dataclasses.dataclass(frozen=True)
+class _AxisBroadcastFilter(FilteredDerivativeKernel):
+    """A hand-written kernel that broadcasts a stacked scalar along the axes (the bug the probe catches)."""
+
+    def output(self, t, x, u):
+        return (u - x) / np.asarray(self.tau_f)
+
+    def update(self, t, x, u):
+        a = np.exp(-self.dt / np.asarray(self.tau_f))
+        return a * x + (1.0 - a) * u
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_kernels_that_do_not_batch_a_field_are_refused(n):
+    """A scalar tau_f stacked as (N,) that broadcasts along the axes of (N, 3) signals (silently wrong for N = 3)."""
+    loops = [loop("proposed", tau_f=t) for t in (0.05, 0.1, 0.2)[:n]]
+    for lp in loops:
+        blk = next(s for s in lp.syslist if s.name == "edot_filter")
+        blk.kernel = _AxisBroadcastFilter(blk.kernel.tau_f, blk.kernel.dt)
     with pytest.raises(ValueError, match="tau_f"):
         stack_loops(loops)
 

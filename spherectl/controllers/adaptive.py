@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import as_vec3
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, param, make_block
 from .common import check_signal_name
 
 __all__ = ["adaptive_switching", "AdaptiveSwitchingKernel"]
@@ -31,15 +31,14 @@ __all__ = ["adaptive_switching", "AdaptiveSwitchingKernel"]
 class AdaptiveSwitchingKernel(Kernel):
     """States ``theta`` (3 axes x M, axis-major); input ``S``; output ``tau_sw``."""
 
-    mfs: Any  # tuple of M membership functions on the normalised surface S / S_max
-    S_max: np.ndarray
-    gamma: np.ndarray
-    Kv: np.ndarray
-    theta0: np.ndarray  # (3, M)
-    theta_min: float = -np.inf
-    theta_max: float = np.inf
-    dt: float = 0.0
-    constraints = {"S_max": "positive", "gamma": "nonnegative", "Kv": "nonnegative"}
+    mfs: Any = param(structural=True, doc="tuple of M membership functions on the normalised surface S / S_max")
+    S_max: np.ndarray = param(axis=True, rule="positive", doc="surface normalisation (rad/s)")
+    gamma: np.ndarray = param(axis=True, rule="nonnegative", doc="adaptation rate")
+    Kv: np.ndarray = param(axis=True, rule="nonnegative", doc="linear gain (N m s/rad)")
+    theta0: np.ndarray = param(rule="finite", table=True, doc="(3, M) initial consequents (N m)")
+    theta_min: float = param(default=-np.inf, doc="projection lower bound (N m)")
+    theta_max: float = param(default=np.inf, doc="projection upper bound (N m)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
     @property
     def nstates(self):

@@ -41,7 +41,7 @@ import dataclasses
 import numpy as np
 
 from .._validation import as_vec3, check_positive
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, param, make_block
 from .common import split
 from .fuzzy_scaling import FuzzyScaling, fuzzy_scaling
 
@@ -141,19 +141,19 @@ class AdaptiveFuzzyEquivalentKernel(Kernel):
 
     derived_from = ("lam",)  # k_d from edot_max = lam e_max (fuzzy_scaling)
 
-    e_terms: np.ndarray  # (Re, 3) triangles on the e universe
-    d_terms: np.ndarray  # (Rd, 3) triangles on the edot universe
-    e_range: tuple
-    d_range: tuple
-    k_e: np.ndarray      # (3,) input scalings
-    k_d: np.ndarray
-    gamma: np.ndarray    # (3,) adaptation rates (N m per (rad/s) per s)
-    theta0: np.ndarray   # (3, R) initial consequents (N m)
-    theta_min: np.ndarray  # (3,) projection bounds (N m)
-    theta_max: np.ndarray
-    sigma: np.ndarray    # (3,) leakage (1/s)
-    dead_zone: np.ndarray  # (3,) rad/s
-    dt: float = 0.0
+    e_terms: np.ndarray = param(structural=True, doc="(Re, 3) triangles on the e universe")
+    d_terms: np.ndarray = param(structural=True, doc="(Rd, 3) triangles on the edot universe")
+    e_range: tuple = param(structural=True, doc="e universe")
+    d_range: tuple = param(structural=True, doc="edot universe")
+    k_e: np.ndarray = param(axis=True, rule="positive", doc="input scaling of e (1/rad)")
+    k_d: np.ndarray = param(axis=True, rule="positive", doc="input scaling of edot (s/rad)")
+    gamma: np.ndarray = param(axis=True, rule="nonnegative", doc="adaptation rate (N m per (rad/s) per s)")
+    theta0: np.ndarray = param(rule="finite", table=True, doc="(3, R) initial consequents (N m)")
+    theta_min: np.ndarray = param(axis=True, doc="projection lower bounds (N m)")
+    theta_max: np.ndarray = param(axis=True, doc="projection upper bounds (N m)")
+    sigma: np.ndarray = param(axis=True, rule="nonnegative", doc="leakage (1/s)")
+    dead_zone: np.ndarray = param(axis=True, rule="nonnegative", doc="no S-driven adaptation while |S| <= it (rad/s)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
     @property
     def nrules(self):

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, param, make_block
 from .common import DEFAULT_LAM, check_signal_name, split
 from .fuzzy_scaling import FUZZY_E_MAX, FuzzyScaling, fis_ranges, fuzzy_scaling
 
@@ -24,11 +24,10 @@ __all__ = ["fuzzy_equivalent", "FuzzyEquivalentKernel", "fuzzy_gains"]
 class FuzzyEquivalentKernel(Kernel):
     """``tau_eq = k_u * fis(k_e * e, k_d * edot)``; inputs ``e, edot``."""
 
-    fis: Any
-    k_e: np.ndarray
-    k_d: np.ndarray
-    k_u: np.ndarray
-    constraints = {"k_e": "positive", "k_d": "positive", "k_u": "positive"}
+    fis: Any = param(structural=True, doc="the FIS (MamdaniFIS or a lookup table)")
+    k_e: np.ndarray = param(axis=True, rule="positive", doc="input scaling of e (1/rad)")
+    k_d: np.ndarray = param(axis=True, rule="positive", doc="input scaling of edot (s/rad)")
+    k_u: np.ndarray = param(axis=True, rule="positive", doc="output scaling (N m)")
     derived_from = ("lam",)  # k_d from edot_max = lam e_max (fuzzy_scaling)
 
     def output(self, t, x, u):

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import as_vec3
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, param, make_block
 from ..motor.dynamics import _inverse
 from ..motor.params import MotorParams, ParamBatch, coefficients
 from .common import DEFAULT_LAM, split
@@ -29,10 +29,9 @@ __all__ = ["model_equivalent", "computed_torque", "InverseDynamicsKernel"]
 class InverseDynamicsKernel(Kernel):
     """``tau = H_hat (qd_ddot + kd edot + kp e) + N_hat``; inputs ``qd_ddot, e, edot, q, qdot``."""
 
-    params: Any
-    kp: np.ndarray
-    kd: np.ndarray
-    constraints, shared = {"kp": "nonnegative", "kd": "positive"}, {"lam": "kd"}  # kd = lam in SMC
+    params: Any = param(doc="nominal MotorParams of the model")
+    kp: np.ndarray = param(axis=True, rule="nonnegative", doc="position gain (1/s^2)")
+    kd: np.ndarray = param(axis=True, rule="positive", shared="lam", doc="rate gain (1/s); kd = lam in SMC")
 
     def output(self, t, x, u):
         qdd_d, e, edot, q, qdot = split(u, 3, 3, 3, 3, 3)

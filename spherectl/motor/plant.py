@@ -10,7 +10,7 @@ import numpy as np
 
 from .._backend import use_numba
 from .._validation import SimulationError, SingularOrientationError, as_float_array, check_dt, check_field
-from ..blocks import Kernel, make_block, signal_names
+from ..blocks import Kernel, param, make_block
 from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS
@@ -33,15 +33,16 @@ class MotorKernel(Kernel):
     step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
     """
 
-    params: Any  # MotorParams or ParamBatch
-    dt: float = 0.0
-    substeps: int = 1
-    disturbance: bool = False
-    tol: float = SINGULAR_COS
+    params: Any = param(doc="MotorParams or ParamBatch (checked by check_value)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
+    substeps: int = param(structural=True, default=1, doc="RK4 steps per sample")
+    disturbance: bool = param(structural=True, default=False, doc="whether a disturbance input d is added")
+    tol: float = param(rule="nonnegative", static=True, default=SINGULAR_COS,
+                       doc="|cos beta| below which the rotor is singular")
 
     nstates = 6
     feedthrough = False
-    unbatchable = ("dt", "substeps", "disturbance", "tol")
+    twin = "spherectl.motor._numba_plant:TWIN"
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):

@@ -19,8 +19,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .._validation import as_float_array, as_vec3, check_dt, check_nonnegative, check_positive
-from ..blocks import make_block
+from .._validation import as_float_array, check_dt, check_nonnegative, check_positive
+from ..blocks import make_block, param
 from .noise import _normal_u64, as_seed
 from .references import SignalKernel
 
@@ -52,9 +52,9 @@ class NoiseKernel(SignalKernel):
     ``seed`` (an integer, batched as an integer array ``(N,)``).
     """
 
-    power: Any
-    sample_time: float
-    seed: Any = 0
+    power: Any = param(axis=True, rule="nonnegative", doc="noise power per axis (N^2 m^2 s)")
+    sample_time: float = param(rule="positive", static=True, doc="hold time Ts of a sample (s)")
+    seed: Any = param(default=0, doc="integer seed (an integer array (N,) when batched)")
 
     _axis_fields: ClassVar[tuple] = ("power",)
     _scalar_fields: ClassVar[tuple] = ("seed",)
@@ -158,11 +158,7 @@ def band_limited_white_noise(power, sample_time, *, seed=0, name="disturbance", 
     >>> bool(np.all(np.abs(y.var(0) / (1e-4 / 0.01) - 1) < 0.05))
     True
     """
-    kernel = NoiseKernel(
-        power=as_vec3(power, "power", nonnegative=True),
-        sample_time=check_positive(sample_time, "sample_time"),
-        seed=_scalar_seed(seed),
-    )
+    kernel = NoiseKernel(power=power, sample_time=sample_time, seed=_scalar_seed(seed))
     dt = check_dt(dt)
     kernel.check_dt(dt)
     return make_block(kernel, inputs=[], outputs=["d"], name=name, dt=dt)
@@ -227,8 +223,8 @@ def noise_power_for_fraction(signal, fraction=0.4, *, sample_time):
 class StepDisturbanceKernel(SignalKernel):
     """``d(t) = amplitude`` for ``t >= t0``, else 0 (per axis)."""
 
-    amplitude: Any
-    t0: Any
+    amplitude: Any = param(axis=True, rule="finite")
+    t0: Any = param(axis=True, rule="finite")
 
     _axis_fields: ClassVar[tuple] = ("amplitude", "t0")
 
@@ -257,7 +253,7 @@ def step_disturbance(amplitude, t0=0.0, *, name="disturbance", dt=0):
     >>> step_disturbance([0.0, 0.01, 0.0], t0=1.0).kernel.evaluate([0.5, 1.0])[:, 1].tolist()
     [0.0, 0.01]
     """
-    kernel = StepDisturbanceKernel(amplitude=as_vec3(amplitude, "amplitude"), t0=as_vec3(t0, "t0"))
+    kernel = StepDisturbanceKernel(amplitude=amplitude, t0=t0)
     return make_block(kernel, inputs=[], outputs=["d"], name=name, dt=check_dt(dt))
 
 
@@ -265,10 +261,10 @@ def step_disturbance(amplitude, t0=0.0, *, name="disturbance", dt=0):
 class SineDisturbanceKernel(SignalKernel):
     """``d(t) = offset + amplitude * sin(2 pi frequency t + phase)`` per axis."""
 
-    amplitude: Any
-    frequency: Any
-    phase: Any
-    offset: Any
+    amplitude: Any = param(axis=True, rule="finite")
+    frequency: Any = param(axis=True, rule="nonnegative")
+    phase: Any = param(axis=True, rule="finite")
+    offset: Any = param(axis=True, rule="finite")
 
     _axis_fields: ClassVar[tuple] = ("amplitude", "frequency", "phase", "offset")
 
@@ -299,10 +295,7 @@ def sine_disturbance(amplitude, frequency, phase=0.0, *, offset=0.0, name="distu
     >>> d.kernel.evaluate([0.25])[0].round(6).tolist()
     [0.02, 0.02, 0.02]
     """
-    kernel = SineDisturbanceKernel(
-        amplitude=as_vec3(amplitude, "amplitude"), frequency=as_vec3(frequency, "frequency", nonnegative=True),
-        phase=as_vec3(phase, "phase"), offset=as_vec3(offset, "offset"),
-    )
+    kernel = SineDisturbanceKernel(amplitude=amplitude, frequency=frequency, phase=phase, offset=offset)
     return make_block(kernel, inputs=[], outputs=["d"], name=name, dt=check_dt(dt))
 
 

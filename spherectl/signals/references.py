@@ -20,8 +20,8 @@ from typing import Any, Callable, ClassVar, Optional
 
 import numpy as np
 
-from .._validation import as_float_array, as_vec3, check_dt, check_finite_scalar, check_positive
-from ..blocks import Kernel, make_block
+from .._validation import as_float_array, check_dt, check_positive
+from ..blocks import Kernel, make_block, param
 
 __all__ = [
     "SignalKernel",
@@ -162,10 +162,12 @@ class CircleKernel(SignalKernel):
     * ``gamma = spin_rate t``, ``gamma_dot = spin_rate``, ``gamma_ddot = 0``.
     """
 
-    radius: Any
-    omega: Any
-    spin_rate: Any = 0.0
-    phase: Any = 0.0
+    radius: Any = param(rule="positive", below=float(np.pi / 2 - CIRCLE_MARGIN),
+                        doc="cone half-angle (rad), below pi/2 - CIRCLE_MARGIN: the circle reaches beta = radius "
+                            "and the X-Y-Z Euler angles are singular at beta = +-90 deg")
+    omega: Any = param(rule="positive", doc="angular rate of the tip (rad/s)")
+    spin_rate: Any = param(rule="finite", default=0.0, doc="spin about the shaft (rad/s)")
+    phase: Any = param(rule="finite", default=0.0, doc="initial azimuth (rad)")
 
     noutputs: ClassVar[int] = 9
     _scalar_fields: ClassVar[tuple] = ("radius", "omega", "spin_rate", "phase")
@@ -241,18 +243,8 @@ def circle(radius, period, *, spin_rate=0.0, phase=0.0, name="reference", dt=0):
     >>> np.round(np.degrees(np.arccos(d[:, 2])), 9).tolist()
     [20.0, 20.0]
     """
-    r = check_positive(radius, "radius")
-    if r >= np.pi / 2 - CIRCLE_MARGIN:
-        raise ValueError(
-            f"radius must be < pi/2 - {np.degrees(CIRCLE_MARGIN):g} deg = "
-            f"{np.degrees(np.pi / 2 - CIRCLE_MARGIN):g} deg: the circle reaches beta = radius and the "
-            f"X-Y-Z Euler angles are singular at beta = +-90 deg; got radius = {r * 180.0 / np.pi:g} deg"
-        )
     T = check_positive(period, "period")
-    kernel = CircleKernel(
-        radius=r, omega=2.0 * np.pi / T,
-        spin_rate=check_finite_scalar(spin_rate, "spin_rate"), phase=check_finite_scalar(phase, "phase"),
-    )
+    kernel = CircleKernel(radius=radius, omega=2.0 * np.pi / T, spin_rate=spin_rate, phase=phase)
     return make_block(kernel, inputs=[], outputs=REFERENCE_OUTPUTS, name=name, dt=check_dt(dt))
 
 
@@ -262,10 +254,10 @@ def circle(radius, period, *, spin_rate=0.0, phase=0.0, name="reference", dt=0):
 class StepKernel(SignalKernel):
     """``q_d = initial + amplitude * h((t - t0) / rise_time)``, ``h`` the quintic smoothstep."""
 
-    amplitude: Any
-    t0: Any
-    rise_time: Any
-    initial: Any
+    amplitude: Any = param(axis=True, rule="finite")
+    t0: Any = param(axis=True, rule="finite")
+    rise_time: Any = param(axis=True, rule="nonnegative")
+    initial: Any = param(axis=True, rule="finite")
 
     noutputs: ClassVar[int] = 9
     _axis_fields: ClassVar[tuple] = ("amplitude", "t0", "rise_time", "initial")
@@ -305,10 +297,7 @@ def step(amplitude, *, t0=0.0, rise_time=0.5, initial=0.0, name="reference", dt=
     >>> y[:, 0].round(6).tolist(), float(y[1, 3].round(6))
     ([0.0, 0.1, 0.2], 0.75)
     """
-    kernel = StepKernel(
-        amplitude=as_vec3(amplitude, "amplitude"), t0=as_vec3(t0, "t0"),
-        rise_time=as_vec3(rise_time, "rise_time", nonnegative=True), initial=as_vec3(initial, "initial"),
-    )
+    kernel = StepKernel(amplitude=amplitude, t0=t0, rise_time=rise_time, initial=initial)
     return make_block(kernel, inputs=[], outputs=REFERENCE_OUTPUTS, name=name, dt=check_dt(dt))
 
 
@@ -316,10 +305,10 @@ def step(amplitude, *, t0=0.0, rise_time=0.5, initial=0.0, name="reference", dt=
 class RampKernel(SignalKernel):
     """Ramp whose slope rises from 0 to ``rate`` along a quintic smoothstep of width ``smoothing``."""
 
-    rate: Any
-    t0: Any
-    smoothing: Any
-    initial: Any
+    rate: Any = param(axis=True, rule="finite")
+    t0: Any = param(axis=True, rule="finite")
+    smoothing: Any = param(axis=True, rule="nonnegative")
+    initial: Any = param(axis=True, rule="finite")
 
     noutputs: ClassVar[int] = 9
     _axis_fields: ClassVar[tuple] = ("rate", "t0", "smoothing", "initial")
@@ -364,10 +353,7 @@ def ramp(rate, *, t0=0.0, smoothing=0.0, initial=0.0, name="reference", dt=0):
     >>> y[:, 0].round(6).tolist(), y[:, 3].round(6).tolist()
     ([0.0, 0.18], [0.0, 0.1])
     """
-    kernel = RampKernel(
-        rate=as_vec3(rate, "rate"), t0=as_vec3(t0, "t0"),
-        smoothing=as_vec3(smoothing, "smoothing", nonnegative=True), initial=as_vec3(initial, "initial"),
-    )
+    kernel = RampKernel(rate=rate, t0=t0, smoothing=smoothing, initial=initial)
     return make_block(kernel, inputs=[], outputs=REFERENCE_OUTPUTS, name=name, dt=check_dt(dt))
 
 
@@ -375,10 +361,10 @@ def ramp(rate, *, t0=0.0, smoothing=0.0, initial=0.0, name="reference", dt=0):
 class SineKernel(SignalKernel):
     """``q_d = offset + amplitude * sin(2 pi frequency t + phase)`` per axis."""
 
-    amplitude: Any
-    frequency: Any
-    phase: Any
-    offset: Any
+    amplitude: Any = param(axis=True, rule="finite")
+    frequency: Any = param(axis=True, rule="nonnegative")
+    phase: Any = param(axis=True, rule="finite")
+    offset: Any = param(axis=True, rule="finite")
 
     noutputs: ClassVar[int] = 9
     _axis_fields: ClassVar[tuple] = ("amplitude", "frequency", "phase", "offset")
@@ -415,10 +401,7 @@ def sine(amplitude, frequency, *, phase=0.0, offset=0.0, name="reference", dt=0)
     >>> y[0, :3].round(6).tolist(), float(y[0, 3].round(6))
     ([0.0, 0.3, 0.0], 0.942478)
     """
-    kernel = SineKernel(
-        amplitude=as_vec3(amplitude, "amplitude"), frequency=as_vec3(frequency, "frequency", nonnegative=True),
-        phase=as_vec3(phase, "phase"), offset=as_vec3(offset, "offset"),
-    )
+    kernel = SineKernel(amplitude=amplitude, frequency=frequency, phase=phase, offset=offset)
     return make_block(kernel, inputs=[], outputs=REFERENCE_OUTPUTS, name=name, dt=check_dt(dt))
 
 

@@ -31,6 +31,7 @@ import numbers
 
 import numpy as np
 
+from ..blocks import check_one_source, resolve_key as _resolve_key, resolve_params
 from ..motor.params import MotorParams, ParamBatch
 
 __all__ = ["normalise_scenarios", "scenario_count", "take_scenarios", "resolve_key", "batched_kernels",
@@ -111,23 +112,8 @@ def take_scenarios(scenarios, idx):
 
 # ---------------------------------------------------------------- key resolution
 
-def _holders(fl):
-    """``{loop_parameter: [(block index, field), ...]}`` from the kernels' ``shared`` declarations."""
-    out = {}
-    for i, k in enumerate(fl.kernels):
-        for name, field in getattr(k, "shared", {}).items():
-            out.setdefault(name, []).append((i, field))
-    return out
-
-
-def _linked(fl, holders):
-    """Whether the holders of one loop-wide parameter hold equal values (then they are one parameter)."""
-    vals = [np.asarray(getattr(fl.kernels[i], f), float) for i, f in holders]
-    return len(vals) > 1 and all(v.shape == vals[0].shape and np.array_equal(v, vals[0]) for v in vals[1:])
-
-
 def resolve_key(fl, key):
-    """``[(block index, field), ...]`` set by one key (see the module docstring).
+    """``[(block index, field), ...]`` set by one key (see the module docstring; :func:`spherectl.blocks.resolve_key`).
 
     Examples
     --------
@@ -141,44 +127,11 @@ def resolve_key(fl, key):
     >>> [(fl.names[i], f) for i, f in resolve_key(fl, "switching.K")]
     [('switching', 'K')]
     """
-    shared = _holders(fl)
-    out = []
-    for path in key.split("+"):
-        path = path.strip()
-        block, dot, field = path.partition(".")
-        if not dot:
-            if path in shared:
-                derived = [fl.names[i] for i, k in enumerate(fl.kernels) if path in getattr(k, "derived_from", ())]
-                if derived:
-                    raise ValueError(f"{path!r} also set fields of block(s) {derived} at construction (e.g. a fuzzy "
-                                     f"scaling derived from it), which a batch cannot re-derive; build one loop per "
-                                     f"value with the constructors and batch them with spherectl.stack_loops(loops)")
-                out.extend(shared[path])
-                continue
-            owners = [fl.names[i] for i, k in enumerate(fl.kernels) if path in k.field_names()]
-            hint = f"; blocks with a field {path!r}: {owners} (use e.g. {owners[0] + '.' + path!r})" if owners else ""
-            raise KeyError(f"key {path!r} must be 'block.field' or a loop-wide name "
-                           f"({sorted(shared) or 'none in this loop'}){hint}")
-        i = fl.block_index(block)
-        k = fl.kernels[i]
-        if field not in k.field_names():
-            raise KeyError(f"block {block!r} ({type(k).__name__}) has no field {field!r}; fields: {k.field_names()}")
-        out.append((i, field))
-    return out
+    return _resolve_key(list(fl.names), list(fl.kernels), key)
 
 
 def _check_one_source(fl, targets):
-    """Refuse setting only some holders of a linked loop-wide parameter."""
-    for name, holders in _holders(fl).items():
-        if not _linked(fl, holders):
-            continue
-        hit = [h for h in holders if h in targets]
-        if hit and len(hit) < len(holders):
-            given = [f"{fl.names[i]}.{f}" for i, f in hit]
-            every = "+".join(f"{fl.names[i]}.{f}" for i, f in holders)
-            raise ValueError(f"{given} set only part of the loop-wide parameter {name!r}, which is also held by "
-                             f"{[f'{fl.names[i]}.{f}' for i, f in holders if (i, f) not in hit]}: the blocks would "
-                             f"disagree. Use the key {name!r} (or {every!r}) to set it once for every holder")
+    check_one_source(list(fl.names), list(fl.kernels), targets)
 
 
 def _fit_field(kernel, field, value, n, key):
@@ -243,29 +196,9 @@ def _check_batched(kernel, field, value, block, key):
 def param_kernels(fl, params):
     """``{block_name: kernel}`` with the (unbatched) ``params`` of :func:`spherectl.simulate` applied.
 
-    Same keys as scenario sets (without the batch axis); every key must set
-    something in the loop.
+    Same keys as scenario sets (without the batch axis), resolved and checked
+    by :func:`spherectl.blocks.resolve_params`, the resolver python-control's
+    ``params`` go through too; every key must set something in the loop.
     """
-    if not params:
-        return {}
-    if not hasattr(params, "items"):
-        raise TypeError(f"params must be a dict ('block.field' or loop-wide names to values), got {type(params).__name__}")
-    fields, targets, keys = {}, set(), {}
-    for key, v in dict(params).items():
-        if not isinstance(key, str) or not key:
-            raise TypeError(f"params keys must be 'block.field' strings or loop-wide names, got {key!r}")
-        if is_state_key(key):
-            raise KeyError(f"params key {key!r}: initial states go in x0=, not params")
-        for i, field in resolve_key(fl, key):
-            fields.setdefault(i, {})[field] = v
-            targets.add((i, field))
-            keys[(i, field)] = key
-    _check_one_source(fl, targets)
-    out = {}
-    for i, fs in fields.items():
-        try:
-            out[fl.names[i]] = fl.kernels[i].with_fields(fl.names[i], **fs)
-        except (ValueError, TypeError) as exc:
-            given = sorted({keys[(i, f)] for f in fs})  # the keys the user wrote (a loop-wide name like 'lam')
-            raise type(exc)(f"params {given}: {exc}") from None
-    return out
+    fields = resolve_params(list(fl.names), list(fl.kernels), params)
+    return {fl.names[i]: fl.kernels[i].with_fields(fl.names[i], **fs) for i, fs in fields.items()}

@@ -1,4 +1,5 @@
 """compile_loop / run_block: the compiled fused step against python-control and the NumPy fused path."""
+import copy
 import dataclasses
 
 import control
@@ -189,7 +190,8 @@ def test_non_finite_output_code():
     loop = make_loop("smc-bl")
     fl = FusedLoop(loop)
     i = fl.block_index("reference")
-    bad = dataclasses.replace(fl.kernels[i], omega=np.inf)
+    bad = copy.copy(fl.kernels[i])
+    object.__setattr__(bad, "omega", np.inf)  # past the declaration's check: the step's own check must catch it
     cl = compile_loop(FusedLoop(loop, {"reference": bad}))
     Y, code, kf = cl.run_block(np.arange(3) * DT, initial_state(loop)[None].copy(), np.arange(cl.ny))
     assert code.tolist() == [4] and kf.tolist() == [0] and np.isnan(Y).all()

@@ -1,6 +1,9 @@
 """Twins of the kernels added in issues 10/11 (super-twisting, adaptive fuzzy equivalent) and the loops of the
 presets that use them: each twin equals its NumPy kernel to 1e-12; each compiled loop equals the NumPy replica of
 python-control (and python-control itself) to 1e-12."""
+import functools
+import operator
+
 import control
 import numpy as np
 import pytest
@@ -17,7 +20,7 @@ from spherectl.motor.params import MotorParams  # noqa: E402
 from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
 from spherectl.sim.compiled import NotCompilable, compile_loop, evaluate_twin, simulate_compiled, twin_for  # noqa: E402
-from spherectl.sim.compiled.twins.adaptive_fuzzy import pairwise_sum  # noqa: E402
+from spherectl.controllers.adaptive_fuzzy import ordered_sum  # noqa: E402
 
 N = 6
 TOL = 1e-12
@@ -74,12 +77,12 @@ def test_super_twisting_continuous_not_compilable():
 
 # ---------------------------------------------------------------- adaptive fuzzy equivalent
 
-@pytest.mark.parametrize("n", [1, 5, 7, 8, 9, 16, 49, 127, 128, 129, 144, 300, 1001])
-def test_pairwise_sum_is_numpy_sum(n):
-    a = rng.random(n) * rng.random(n) ** 6
-    assert pairwise_sum(a, 0, n) == np.sum(a)  # bit for bit: zeta = w / sum(w) as NumPy computes it
-    b = np.r_[rng.random(3), a]
-    assert pairwise_sum(b, 3, n) == np.sum(a)
+@pytest.mark.parametrize("n", [1, 5, 8, 49, 129])
+def test_ordered_sum_adds_left_to_right(n):
+    """The adaptive FIS's one summation order (NumPy kernel and twin): ((0 + a0) + a1) + ..., per row."""
+    a = rng.random((4, n)) * rng.random((4, n)) ** 6
+    want = [functools.reduce(operator.add, row.tolist(), 0.0) for row in a]
+    assert ordered_sum(a).tolist() == want
 
 
 def _inputs(k, scale_e, scale_d):

@@ -14,7 +14,7 @@ from spherectl.signals import disturbance as dist  # noqa: E402
 from spherectl.signals import references as refs  # noqa: E402
 from spherectl.signals.noise import standard_normal  # noqa: E402
 from spherectl.sim.compiled import NotCompilable, evaluate_twin, twin_for  # noqa: E402
-from spherectl.sim.compiled.twins.signals import normal3, splitmix  # noqa: E402
+from spherectl.signals._twin import normal3, splitmix  # noqa: E402
 from spherectl.sim.fused import _LTIKernel  # noqa: E402
 
 N = 5

@@ -23,7 +23,7 @@ from spherectl.sim.stack import stack_loops
 numba = pytest.importorskip("numba")
 
 from spherectl.sim.compiled import NotCompilable, evaluate_twin, twin_for  # noqa: E402
-from spherectl.sim.compiled.twins.actuator import rotation_row, torque_matrix_row  # noqa: E402
+from spherectl.motor._twin_torque import rotation_row, torque_matrix_row  # noqa: E402
 
 TOL = 1e-12
 RNG = np.random.default_rng(20261215)

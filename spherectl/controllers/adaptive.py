@@ -30,6 +30,7 @@ __all__ = ["adaptive_switching", "AdaptiveSwitchingKernel"]
 @dataclasses.dataclass(frozen=True)
 class AdaptiveSwitchingKernel(Kernel):
     """States ``theta`` (3 axes x M, axis-major); input ``S``; output ``tau_sw``."""
+    twin = "spherectl.controllers._twin_model:TWIN_ADAPTIVE_SWITCHING"  # hand twin, loaded lazily
 
     mfs: Any = param(structural=True, doc="tuple of M membership functions on the normalised surface S / S_max")
     S_max: np.ndarray = param(axis=True, rule="positive", doc="surface normalisation (rad/s)")

@@ -83,7 +83,17 @@ def rule_strengths(xe, xd, e_terms, d_terms):
     mu_e, mu_d = _tri(xe, e_terms), _tri(xd, d_terms)
     w = np.minimum(mu_e[..., :, None], mu_d[..., None, :])
     w = w.reshape(w.shape[:-2] + (-1,))
-    return w / w.sum(-1, keepdims=True)
+    return w / ordered_sum(w)[..., None]
+
+
+def ordered_sum(a):
+    """``a.sum(-1)`` added left to right, ``((0 + a_0) + a_1) + ...``: the one summation order of the
+    adaptive fuzzy equivalent, shared by its NumPy kernel and its compiled twin (NumPy's own ``sum`` is
+    pairwise and ``einsum``'s order depends on the CPU's SIMD width)."""
+    tot = np.zeros(a.shape[:-1])
+    for r in range(a.shape[-1]):
+        tot = tot + a[..., r]
+    return tot
 
 
 def triangle_params(variable):
@@ -138,6 +148,7 @@ def table_consequents(fis):
 @dataclasses.dataclass(frozen=True)
 class AdaptiveFuzzyEquivalentKernel(Kernel):
     """States ``theta`` (3 axes x R rules, axis-major); inputs ``e, edot, S``; output ``tau_eq``."""
+    twin = "spherectl.controllers._twin_adaptive_fuzzy:TWIN_ADAPTIVE_FUZZY_EQUIVALENT"  # hand twin, loaded lazily
 
     derived_from = ("lam",)  # k_d from edot_max = lam e_max (fuzzy_scaling)
 
@@ -178,7 +189,7 @@ class AdaptiveFuzzyEquivalentKernel(Kernel):
 
     def output(self, t, x, u):
         e, edot, _ = split(u, 3, 3, 3)
-        return np.einsum("...jr,...jr->...j", self.theta(x), self.zeta(e, edot))
+        return ordered_sum(self.theta(x) * self.zeta(e, edot))
 
     def rate(self, th, e, edot, S):
         """``theta'`` before projection, shape ``(..., 3, R)``."""

@@ -23,6 +23,7 @@ __all__ = ["fuzzy_equivalent", "FuzzyEquivalentKernel", "fuzzy_gains"]
 @dataclasses.dataclass(frozen=True)
 class FuzzyEquivalentKernel(Kernel):
     """``tau_eq = k_u * fis(k_e * e, k_d * edot)``; inputs ``e, edot``."""
+    twin = "spherectl.controllers._twin_fuzzy:TWIN_FUZZY_EQUIVALENT"  # hand twin, loaded lazily
 
     fis: Any = param(structural=True, doc="the FIS (MamdaniFIS or a lookup table)")
     k_e: np.ndarray = param(axis=True, rule="positive", doc="input scaling of e (1/rad)")

@@ -28,6 +28,7 @@ __all__ = ["model_equivalent", "computed_torque", "InverseDynamicsKernel"]
 @dataclasses.dataclass(frozen=True)
 class InverseDynamicsKernel(Kernel):
     """``tau = H_hat (qd_ddot + kd edot + kp e) + N_hat``; inputs ``qd_ddot, e, edot, q, qdot``."""
+    twin = "spherectl.controllers._twin_model:TWIN_INVERSE_DYNAMICS"  # hand twin, loaded lazily
 
     params: Any = param(doc="nominal MotorParams of the model")
     kp: np.ndarray = param(axis=True, rule="nonnegative", doc="position gain (1/s^2)")

@@ -16,8 +16,8 @@ is wanted (``_numba_plant`` does so lazily). Without numba the functions are
 plain Python (slow, same results).
 
 numba's on-disk cache of a function is keyed by its own file only: the cached
-twins that call these functions (``spherectl/sim/compiled/twins/plant.py``,
-``control.py``) do not see an edit of this file. After editing it, delete the
+twins that call these functions (``spherectl/motor/_twin_plant.py``,
+``spherectl/controllers/_twin_model.py``) do not see an edit of this file. After editing it, delete the
 numba cache of spherectl (``find spherectl -name '*.nbi' -delete``).
 
 Examples

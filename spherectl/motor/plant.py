@@ -32,6 +32,7 @@ class MotorKernel(Kernel):
     (``dt > 0``): ``update`` returns the state after one zero-order-hold
     step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
     """
+    twin = "spherectl.motor._twin_plant:TWIN_MOTOR"  # hand twin, loaded lazily
 
     params: Any = param(doc="MotorParams or ParamBatch (checked by check_value)")
     dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
@@ -42,7 +43,6 @@ class MotorKernel(Kernel):
 
     nstates = 6
     feedthrough = False
-    twin = "spherectl.motor._numba_plant:TWIN"
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):

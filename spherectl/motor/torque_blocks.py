@@ -37,6 +37,7 @@ __all__ = ["TorqueModelKernel", "AllocatorKernel", "torque_model_block", "curren
 @dataclasses.dataclass(frozen=True)
 class TorqueModelKernel(Kernel):
     """Math of the torque-model block: ``u = (i[0..C-1], q[0..2])`` -> ``tau = E_s^T K(q) i``."""
+    twin = "spherectl.motor._twin_torque:TWIN_TORQUE_MODEL"  # hand twin, loaded lazily
 
     layout: Any
 
@@ -68,6 +69,7 @@ class AllocatorKernel(Kernel):
     >>> bool(np.allclose(i[0], free[0])), float(np.abs(i[1]).max())   # 2 A is not reached; 10 mA is
     (True, 0.01)
     """
+    twin = "spherectl.motor._twin_torque:TWIN_ALLOCATOR"  # hand twin, loaded lazily
 
     layout: Any
     method: str = "min_norm"

@@ -51,6 +51,7 @@ class NoiseKernel(SignalKernel):
     Fields: ``power`` per axis (batched ``(N, 3)``), ``sample_time`` (scalar),
     ``seed`` (an integer, batched as an integer array ``(N,)``).
     """
+    twin = "spherectl.signals._twin:TWIN_NOISE"  # hand twin, loaded lazily
 
     power: Any = param(axis=True, rule="nonnegative", doc="noise power per axis (N^2 m^2 s)")
     sample_time: float = param(rule="positive", static=True, doc="hold time Ts of a sample (s)")
@@ -222,6 +223,7 @@ def noise_power_for_fraction(signal, fraction=0.4, *, sample_time):
 @dataclasses.dataclass(frozen=True)
 class StepDisturbanceKernel(SignalKernel):
     """``d(t) = amplitude`` for ``t >= t0``, else 0 (per axis)."""
+    twin = "spherectl.signals._twin:TWIN_STEP_DISTURBANCE"  # hand twin, loaded lazily
 
     amplitude: Any = param(axis=True, rule="finite")
     t0: Any = param(axis=True, rule="finite")
@@ -260,6 +262,7 @@ def step_disturbance(amplitude, t0=0.0, *, name="disturbance", dt=0):
 @dataclasses.dataclass(frozen=True)
 class SineDisturbanceKernel(SignalKernel):
     """``d(t) = offset + amplitude * sin(2 pi frequency t + phase)`` per axis."""
+    twin = "spherectl.signals._twin:TWIN_SINE_DISTURBANCE"  # hand twin, loaded lazily
 
     amplitude: Any = param(axis=True, rule="finite")
     frequency: Any = param(axis=True, rule="nonnegative")
@@ -302,6 +305,7 @@ def sine_disturbance(amplitude, frequency, phase=0.0, *, offset=0.0, name="distu
 @dataclasses.dataclass(frozen=True)
 class SumKernel(SignalKernel):
     """Sum of the outputs of several disturbance kernels (all with 3 outputs)."""
+    twin = "spherectl.signals._twin:TWIN_DISTURBANCE_SUM"  # hand twin, loaded lazily
 
     parts: tuple
 

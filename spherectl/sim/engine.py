@@ -48,7 +48,7 @@ except ImportError:  # pragma: no cover - depends on the branch
     class NotCompilable(TypeError):
         """Stand-in for :class:`spherectl.sim.compiled.NotCompilable` when the package is absent."""
 
-__all__ = ["run_engine", "EngineResult", "REASONS", "compiled_loop", "check_limits"]
+__all__ = ["run_engine", "EngineResult", "REASONS", "compiled_loop", "check_limits", "NoTwinWarning"]
 
 REASONS = {1: "non-finite state", 2: "qdot limit", 3: "singular", 4: "non-finite output", 5: "state out of range"}
 KERNEL_ERROR = 9
@@ -114,7 +114,13 @@ def compiled_loop(fl, *, qdot_max=1e3, cos_margin=1e-2):
     try:
         return compile_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin), ""
     except (NotCompilable, ImportError) as exc:
+        if getattr(exc, "missing_twin", False):
+            warnings.warn(f"the loop runs on NumPy, not compiled: {exc.reason}", NoTwinWarning, stacklevel=3)
         return None, str(getattr(exc, "reason", exc))
+
+
+class NoTwinWarning(RuntimeWarning):
+    """A sampled loop runs on NumPy because a block's kernel has no numba twin (neither laws nor a hand twin)."""
 
 
 def check_limits(qdot_max, cos_margin):

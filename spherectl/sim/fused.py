@@ -39,6 +39,7 @@ class UnsupportedBlock(TypeError):
 
 class _LTIKernel(Kernel):
     """Kernel view of a ``control.StateSpace`` block: ``x' = A x + B u``, ``y = C x + D u``."""
+    twin = "spherectl.sim._twin_lti:TWIN_LTI"  # hand twin, loaded lazily
 
     def __init__(self, sys):
         self.A, self.B, self.C, self.D = (np.asarray(m, float) for m in (sys.A, sys.B, sys.C, sys.D))

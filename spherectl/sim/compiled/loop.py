@@ -229,8 +229,12 @@ def _infer_n(fl):
     from .registry import twin_for
 
     sizes = set()
-    for k in fl.kernels:
-        for p in twin_for(k).params(k, 1):
+    for name, k in zip(fl.names, fl.kernels):
+        try:
+            tw = twin_for(k)
+        except NotCompilable as exc:
+            raise NotCompilable(f"block {name!r}: {exc.reason}", missing_twin=exc.missing_twin) from None
+        for p in tw.params(k, 1):
             if p.kind != "batched":
                 continue
             a = np.asarray(p.value)

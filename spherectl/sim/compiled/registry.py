@@ -52,9 +52,11 @@ class NotCompilable(TypeError):
     ``reason`` says why (also the message).
     """
 
-    def __init__(self, reason):
+    def __init__(self, reason, *, missing_twin=False):
         super().__init__(reason)
         self.reason = str(reason)
+        #: True when a kernel has no twin at all (the loop then warns as it falls back to NumPy).
+        self.missing_twin = bool(missing_twin)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -163,8 +165,6 @@ def _load_ref(ref, owner):
 
 def _hand_twin(kernel):
     """The registered or declared (``twin = "module:name"``) twin of ``kernel``'s type, or None."""
-    from . import twins  # noqa: F401  (hand twins not yet declared beside their kernels)
-
     for cls in type(kernel).__mro__:
         if cls in _REGISTRY:
             return _REGISTRY[cls] or False
@@ -193,7 +193,7 @@ def twin_for(kernel):
         tw = law_twin(kernel)
     if not tw:
         raise NotCompilable(f"kernel {type(kernel).__name__} has no numba twin (neither elementwise laws nor a "
-                            "hand-written twin; see spherectl.sim.compiled.registry)")
+                            "hand-written twin; see spherectl.sim.compiled.registry)", missing_twin=True)
     why = tw.supported(kernel) if tw.supported is not None else None
     if why:
         raise NotCompilable(f"{type(kernel).__name__}: {why}")
@@ -285,10 +285,29 @@ def law_twin(kernel):
 
 
 def registered_kernels():
-    """Kernel types with a registered twin."""
-    from . import twins  # noqa: F401
+    """Kernel types (imported so far) with a numba twin: declared laws, a ``twin`` reference or a registration.
 
-    return [k for k, v in _REGISTRY.items() if v is not None]
+    Examples
+    --------
+    >>> import spherectl
+    >>> from spherectl.controllers.super_twisting import SuperTwistingKernel
+    >>> from spherectl.motor.plant import MotorKernel
+    >>> {SuperTwistingKernel, MotorKernel} <= set(registered_kernels())
+    True
+    """
+    from ...blocks import Kernel
+
+    out, todo = [], list(Kernel.__subclasses__())
+    while todo:
+        cls = todo.pop(0)
+        todo.extend(cls.__subclasses__())
+        if cls in out or cls.__module__.startswith("spherectl_law_"):
+            continue
+        reg = next((_REGISTRY[c] for c in cls.__mro__ if c in _REGISTRY), None)
+        has_law = "law_output" in dir(cls) or "law_function" in vars(cls)
+        if reg or getattr(cls, "twin", None) or (has_law and cls.output is Kernel.output):
+            out.append(cls)
+    return out
 
 
 def evaluate_twin(kernel, t, x, u, ny):

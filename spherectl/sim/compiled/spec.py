@@ -126,7 +126,10 @@ def loop_spec(fused, n=1):
         raise NotCompilable("continuous-time loop (dt = 0): the compiled step is for sampled loops")
     blocks, values = [], []
     for i, k in enumerate(fused.kernels):
-        tw = twin_for(k)
+        try:
+            tw = twin_for(k)
+        except NotCompilable as exc:
+            raise NotCompilable(f"block {fused.names[i]!r}: {exc.reason}", missing_twin=exc.missing_twin) from None
         out_fn, upd_fn = tw.functions(k)
         nxi = fused.xs[i].stop - fused.xs[i].start
         if nxi and upd_fn is None:

@@ -11,11 +11,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ....controllers.adaptive import AdaptiveSwitchingKernel
-from ....controllers.model_based import InverseDynamicsKernel
-from ....motor._numba_dynamics import inverse
-from ....motor.params import coefficients
-from ..registry import Param, Twin, register_twin
+from spherectl.controllers.adaptive import AdaptiveSwitchingKernel
+from spherectl.controllers.model_based import InverseDynamicsKernel
+from spherectl.motor._numba_dynamics import inverse
+from spherectl.motor.params import coefficients
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["inverse_dynamics_output", "adaptive_output", "adaptive_update", "pwl_value"]
 
@@ -90,7 +90,7 @@ def adaptive_update(t, x, u, xn, S_max, gamma, Kv, lo, hi, dt, XS, SA, SB, JX, J
 
 def _pwl_tables(mfs):
     """Stacked, padded segment tables ``(XS, SA, SB, JX, JV)`` of PWL membership functions."""
-    from ....fuzzy.membership import pwl_tables
+    from spherectl.fuzzy.membership import pwl_tables
 
     knots = [mf.breakpoints for mf in mfs]
     K = max(len(xs) for xs, _ in knots)
@@ -132,7 +132,7 @@ def _sampled(k):
     return None if k.dt else "continuous-time state (dt = 0): the compiled step is sampled only"
 
 
-register_twin(InverseDynamicsKernel, Twin(functions=lambda k: (inverse_dynamics_output, None),
-                                          params=_inverse_params))
-register_twin(AdaptiveSwitchingKernel, Twin(functions=lambda k: (adaptive_output, adaptive_update),
-                                            params=_adaptive_params, supported=_adaptive_supported))
+TWIN_INVERSE_DYNAMICS = Twin(functions=lambda k: (inverse_dynamics_output, None),
+                                          params=_inverse_params)
+TWIN_ADAPTIVE_SWITCHING = Twin(functions=lambda k: (adaptive_output, adaptive_update),
+                                            params=_adaptive_params, supported=_adaptive_supported)

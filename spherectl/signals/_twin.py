@@ -12,10 +12,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ....signals.disturbance import (SAMPLE_EPS, NoiseKernel, SineDisturbanceKernel, StepDisturbanceKernel,
+from spherectl.signals.disturbance import (SAMPLE_EPS, NoiseKernel, SineDisturbanceKernel, StepDisturbanceKernel,
                                      SumKernel as DisturbanceSumKernel)
-from ....signals.references import CircleKernel, RampKernel, SineKernel, StepKernel
-from ..registry import Param, Twin, register_twin
+from spherectl.signals.references import CircleKernel, RampKernel, SineKernel, StepKernel
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["circle_output", "step_output", "ramp_output", "sine_output", "noise_output", "normal3",
            "splitmix", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output"]
@@ -95,7 +95,7 @@ def sine_output(t, x, u, y, amp, freq, phase, offset):
 
 
 # the generator's constants: one source of truth in spherectl.signals.noise
-from ....signals.noise import _G, _H, _M1, _M2, _S11, _S27, _S30, _S31, _TWO_M53  # noqa: E402
+from spherectl.signals.noise import _G, _H, _M1, _M2, _S11, _S27, _S30, _S31, _TWO_M53  # noqa: E402
 
 
 @numba.njit(cache=True)
@@ -159,23 +159,23 @@ def _fields(names, tail):
     return lambda k, n: [Param(getattr(k, f), tail=tail) for f in names]
 
 
-register_twin(CircleKernel, Twin(
+TWIN_CIRCLE = Twin(
     functions=lambda k: (circle_output, None),
-    params=lambda k, n: _fields(("radius", "omega", "spin_rate", "phase"), ())(k, n) + [Param.scratch((3,))]))
-register_twin(StepKernel, Twin(functions=lambda k: (step_output, None),
-                               params=_fields(("amplitude", "t0", "rise_time", "initial"), (3,))))
-register_twin(RampKernel, Twin(functions=lambda k: (ramp_output, None),
-                               params=_fields(("rate", "t0", "smoothing", "initial"), (3,))))
-register_twin(SineKernel, Twin(functions=lambda k: (sine_output, None),
-                               params=_fields(("amplitude", "frequency", "phase", "offset"), (3,))))
-register_twin(NoiseKernel, Twin(
+    params=lambda k, n: _fields(("radius", "omega", "spin_rate", "phase"), ())(k, n) + [Param.scratch((3,))])
+TWIN_STEP = Twin(functions=lambda k: (step_output, None),
+                               params=_fields(("amplitude", "t0", "rise_time", "initial"), (3,)))
+TWIN_RAMP = Twin(functions=lambda k: (ramp_output, None),
+                               params=_fields(("rate", "t0", "smoothing", "initial"), (3,)))
+TWIN_SINE = Twin(functions=lambda k: (sine_output, None),
+                               params=_fields(("amplitude", "frequency", "phase", "offset"), (3,)))
+TWIN_NOISE = Twin(
     functions=lambda k: (noise_output, None),
     params=lambda k, n: [Param(k.power, tail=(3,)), Param(k.seed, dtype=np.uint64), Param(float(k.sample_time)),
-                         Param.scratch((4,))]))
-register_twin(StepDisturbanceKernel, Twin(functions=lambda k: (step_disturbance_output, None),
-                                          params=_fields(("amplitude", "t0"), (3,))))
-register_twin(SineDisturbanceKernel, Twin(functions=lambda k: (sine_disturbance_output, None),
-                                          params=_fields(("amplitude", "frequency", "phase", "offset"), (3,))))
+                         Param.scratch((4,))])
+TWIN_STEP_DISTURBANCE = Twin(functions=lambda k: (step_disturbance_output, None),
+                                          params=_fields(("amplitude", "t0"), (3,)))
+TWIN_SINE_DISTURBANCE = Twin(functions=lambda k: (sine_disturbance_output, None),
+                                          params=_fields(("amplitude", "frequency", "phase", "offset"), (3,)))
 
 
 # ---------------------------------------------------------------- sums of disturbances
@@ -233,5 +233,5 @@ def _sum_params(k, n):
             Param(S, tail=(P,), dtype=np.uint64), Param.static(Ts), Param.scratch((P, 4)), Param.scratch((3,))]
 
 
-register_twin(DisturbanceSumKernel, Twin(functions=lambda k: (disturbance_sum_output, None), params=_sum_params,
-                                         supported=lambda k: _sum_parts(k)[1]))
+TWIN_DISTURBANCE_SUM = Twin(functions=lambda k: (disturbance_sum_output, None), params=_sum_params,
+                                         supported=lambda k: _sum_parts(k)[1])

@@ -20,10 +20,10 @@ import weakref
 import numba
 import numpy as np
 
-from ....controllers.fuzzy_equivalent import FuzzyEquivalentKernel
-from ....fuzzy import _numba as fuzzy_numba
-from ....fuzzy.lookup import LookupFIS
-from ..registry import NotCompilable, Param, Twin, register_twin
+from spherectl.controllers.fuzzy_equivalent import FuzzyEquivalentKernel
+from spherectl.fuzzy import _numba as fuzzy_numba
+from spherectl.fuzzy.lookup import LookupFIS
+from spherectl.sim.compiled.registry import NotCompilable, Param, Twin
 
 __all__ = ["fuzzy_mamdani_output", "fuzzy_lookup_output", "lookup2"]
 
@@ -100,7 +100,7 @@ def _mamdani_tables(fis):
 
 
 def _kind(fis):
-    from ....fuzzy.inference import MamdaniFIS
+    from spherectl.fuzzy.inference import MamdaniFIS
 
     if getattr(fis, "strict", False):
         return None, "strict FIS (raises on out-of-range inputs; the compiled step clips)"
@@ -141,4 +141,4 @@ def _params(k, n):
     return head + [Param.static(a) for a in (IN, OUT, RUL, ST, P)] + bufs
 
 
-register_twin(FuzzyEquivalentKernel, Twin(functions=_functions, params=_params, supported=_supported))
+TWIN_FUZZY_EQUIVALENT = Twin(functions=_functions, params=_params, supported=_supported)

@@ -30,10 +30,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ....motor.kinematics import SINGULAR_COS
-from ....motor.torque_blocks import AllocatorKernel, TorqueModelKernel
-from ....motor.torque_model import ALIGNED_TOL, TorqueProfile
-from ..registry import Param, Twin, register_twin
+from spherectl.motor.kinematics import SINGULAR_COS
+from spherectl.motor.torque_blocks import AllocatorKernel, TorqueModelKernel
+from spherectl.motor.torque_model import ALIGNED_TOL, TorqueProfile
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["rotation_row", "torque_matrix_row", "torque_model_output", "allocator_output", "TWIN_METHODS"]
 
@@ -208,11 +208,11 @@ def _allocator_params(k, n):
     return _geometry(k) + [Param(float(k.rcond)), Param(i_max)] + _work(k)
 
 
-register_twin(TorqueModelKernel, Twin(
+TWIN_TORQUE_MODEL = Twin(
     functions=lambda k: (torque_model_output, None),
     params=lambda k, n: _geometry(k) + _work(k),
-    supported=lambda k: _profile_reason(k.layout)))
-register_twin(AllocatorKernel, Twin(
+    supported=lambda k: _profile_reason(k.layout))
+TWIN_ALLOCATOR = Twin(
     functions=lambda k: (allocator_output, None),
     params=_allocator_params,
-    supported=_allocator_supported))
+    supported=_allocator_supported)

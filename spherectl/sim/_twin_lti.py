@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numba
 
-from ...fused import _LTIKernel
-from ..registry import Param, Twin, register_twin
+from spherectl.sim.fused import _LTIKernel
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["lti_output", "lti_update"]
 
@@ -36,6 +36,6 @@ def lti_update(t, x, u, xn, A, B, C, D):
     return False
 
 
-register_twin(_LTIKernel, Twin(
+TWIN_LTI = Twin(
     functions=lambda k: (lti_output, lti_update if k.nstates else None),
-    params=lambda k, n: [Param.static(k.A), Param.static(k.B), Param.static(k.C), Param.static(k.D)]))
+    params=lambda k, n: [Param.static(k.A), Param.static(k.B), Param.static(k.C), Param.static(k.D)])

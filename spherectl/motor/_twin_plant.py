@@ -9,11 +9,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ....motor import plant as _plant
-from ....motor._numba_dynamics import zoh_row
-from ....motor.params import coefficients
-from ....motor.plant import MotorKernel
-from ..registry import Param, Twin, register_twin
+from spherectl.motor import plant as _plant
+from spherectl.motor._numba_dynamics import zoh_row
+from spherectl.motor.params import coefficients
+from spherectl.motor.plant import MotorKernel
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["motor_output", "motor_update", "motor_update_dist", "motor_check"]
 
@@ -69,9 +69,9 @@ def _params(k, n):
             Param(int(k.substeps), dtype=np.int64), Param(float(k.tol))]
 
 
-register_twin(MotorKernel, Twin(
+TWIN_MOTOR = Twin(
     functions=lambda k: (motor_output, motor_update_dist if k.disturbance else motor_update),
     params=_params,
     check=motor_check,
     supported=lambda k: None if k.dt else "continuous-time plant (dt = 0): the compiled step is sampled only",
-))
+)

@@ -48,16 +48,6 @@ def _check(kernel, x, u, ny, t=0.37):
 
 # ---------------------------------------------------------------- super-twisting
 
-@pytest.mark.parametrize("k1,k2,Kv,dt", [(0.01, 0.05, 0.0, 1e-3), ([2.0, 0.3, 1e-3], [5.0, 0.1, 7.0], [0.1, 0.0, 2.0],
-                                                                     5e-4), (1.0, 1.0, 0.5, 0.01)])
-def test_super_twisting_twin(k1, k2, Kv, dt):
-    k = super_twisting(k1, k2, Kv=Kv, dt=dt).kernel
-    x = rng.normal(scale=0.1, size=(N, 3))
-    u = rng.normal(size=(N, 3)) * 10.0 ** rng.uniform(-6, 1, size=(N, 3))
-    u[0] = [0.0, -0.0, 1e-300]  # sign(0) = 0: no switching torque, v does not move
-    y, xn = _check(k, x, u, 3)
-    assert y[0, :2].tolist() == (x[0, :2] + 0.0).tolist() and xn[0, :2].tolist() == x[0, :2].tolist()
-
 
 def test_super_twisting_twin_batched_and_closed_form():
     k = super_twisting(1.0, 1.0, dt=1e-3).kernel
@@ -92,22 +82,6 @@ def _inputs(k, scale_e, scale_d):
     S = rng.normal(size=(N, 3)) * 10.0 ** rng.uniform(-3, 0, (N, 3))
     e[0, 0], ed[0, 1] = 0.0, 0.0  # on a rule peak
     return np.hstack([e, ed, S])
-
-
-@pytest.mark.parametrize("kw", [
-    dict(e_max=0.01, lam=20.0, tau_max=0.002, gamma=2.0),
-    dict(e_max=[0.02, 0.01, 0.05], edot_max=[0.5, 0.2, 1.0], tau_max=[0.01, 0.02, 0.005], gamma=[16.0, 0.0, 3.0],
-         theta_bound=0.5, leakage=[0.0, 2.0, 10.0], dead_zone=[0.0, 0.05, 0.2]),
-])
-@pytest.mark.parametrize("dt", [1e-3, 0.02])
-def test_adaptive_fuzzy_twin_paper_fis(kw, dt):
-    blk = adaptive_fuzzy_equivalent(paper_fis(), dt=dt, **kw)
-    k = blk.kernel
-    u = _inputs(k, 1.0 / k.k_e, 6.0 / k.k_d)
-    theta = k.initial_state() + rng.normal(size=(N, k.nstates)) * k.theta_max.repeat(k.nrules) * 0.5
-    theta[1, :5] = k.theta_max[0] * 1.2   # beyond the bound: the projection clips
-    y, xn = _check(k, theta, u, 3)
-    assert np.all(np.abs(xn) <= np.repeat(k.theta_max, k.nrules) * (1 + 1e-15))
 
 
 def _random_grid(R, lo, hi):

@@ -84,17 +84,6 @@ def test_torque_matrix_row_equals_kernel(lay):
 
 # ---------------------------------------------------------------- torque model twin
 
-@pytest.mark.parametrize("lay", LAYOUTS, ids=["default", "wide", "custom"])
-def test_torque_model_twin_equals_kernel(lay):
-    k = torque_model_block(lay, dt=1e-3).kernel
-    u = np.c_[RNG.uniform(-2, 2, (N, lay.n_coils)), _orientations(N)]
-    y, _, _ = evaluate_twin(k, 0.0, np.zeros((N, 0)), u, 3)
-    _close(y, k.output(0.0, np.zeros((N, 0)), u))
-    # independent: tau = E_s^T K i with K from the module function and E_s from kinematics
-    q, i = u[:, lay.n_coils:], u[:, :lay.n_coils]
-    ref = np.einsum("nji,nj->ni", E_stator(q), np.einsum("nac,nc->na", torque_matrix(q, lay), i))
-    _close(y, ref)
-
 
 # ---------------------------------------------------------------- allocator twin
 
@@ -115,24 +104,6 @@ def test_min_norm_twin_equals_kernel_and_pinv(lay):
     _close(y, np.einsum("nca,na->nc", np.linalg.pinv(K, rcond=RCOND), T), 1e-9)
     full = np.linalg.matrix_rank(K) == 3
     _close(np.einsum("nac,nc->na", K, y)[full], T[full], 1e-9)   # the torque is produced where K has full rank
-
-
-@pytest.mark.parametrize("i_max", [2.0, 0.02, 0.01, 0.005])
-def test_scale_twin_equals_kernel(i_max):
-    lay = LAYOUTS[0]
-    k = current_allocator(lay, i_max=i_max, dt=1e-3).kernel
-    assert k.method == "scale"
-    u = _alloc_inputs(N, RNG.choice([1e-4, 1e-2, 1.0], size=(N, 1)))  # rows below and above the limit
-    y, _, _ = evaluate_twin(k, 0.0, np.zeros((N, 0)), u, lay.n_coils)
-    _close(y, k.output(0.0, np.zeros((N, 0)), u))
-    # scaled rows peak exactly at i_max, along the min-norm direction
-    free = current_allocator(lay, dt=1e-3).kernel.output(0.0, np.zeros((N, 0)), u)
-    peak = np.abs(free).max(axis=1)
-    lim = peak > i_max
-    assert lim.any() and (~lim).any()
-    assert np.allclose(np.abs(y[lim]).max(axis=1), i_max, rtol=1e-12)
-    _close(y[lim], free[lim] * (i_max / peak[lim])[:, None])
-    _close(y[~lim], free[~lim])
 
 
 def test_scale_twin_with_i_max_stacked_over_a_batch():

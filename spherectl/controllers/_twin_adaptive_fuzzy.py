@@ -18,7 +18,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from spherectl.controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel
 from spherectl.sim.compiled.registry import Param, Twin
 from spherectl.controllers._twin_model import _sampled
 

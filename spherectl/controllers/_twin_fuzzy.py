@@ -20,7 +20,6 @@ import weakref
 import numba
 import numpy as np
 
-from spherectl.controllers.fuzzy_equivalent import FuzzyEquivalentKernel
 from spherectl.fuzzy import _numba as fuzzy_numba
 from spherectl.fuzzy.lookup import LookupFIS
 from spherectl.sim.compiled.registry import NotCompilable, Param, Twin

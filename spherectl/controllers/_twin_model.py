@@ -11,8 +11,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from spherectl.controllers.adaptive import AdaptiveSwitchingKernel
-from spherectl.controllers.model_based import InverseDynamicsKernel
 from spherectl.motor._numba_dynamics import inverse
 from spherectl.motor.params import coefficients
 from spherectl.sim.compiled.registry import Param, Twin

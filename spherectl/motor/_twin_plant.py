@@ -12,7 +12,6 @@ import numpy as np
 from spherectl.motor import plant as _plant
 from spherectl.motor._numba_dynamics import zoh_row
 from spherectl.motor.params import coefficients
-from spherectl.motor.plant import MotorKernel
 from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["motor_output", "motor_update", "motor_update_dist", "motor_check"]

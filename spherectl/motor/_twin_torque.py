@@ -31,7 +31,6 @@ import numba
 import numpy as np
 
 from spherectl.motor.kinematics import SINGULAR_COS
-from spherectl.motor.torque_blocks import AllocatorKernel, TorqueModelKernel
 from spherectl.motor.torque_model import ALIGNED_TOL, TorqueProfile
 from spherectl.sim.compiled.registry import Param, Twin
 

@@ -12,9 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from spherectl.signals.disturbance import (SAMPLE_EPS, NoiseKernel, SineDisturbanceKernel, StepDisturbanceKernel,
-                                     SumKernel as DisturbanceSumKernel)
-from spherectl.signals.references import CircleKernel, RampKernel, SineKernel, StepKernel
+from spherectl.signals.disturbance import (SAMPLE_EPS, NoiseKernel, SineDisturbanceKernel, StepDisturbanceKernel)
 from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["circle_output", "step_output", "ramp_output", "sine_output", "noise_output", "normal3",

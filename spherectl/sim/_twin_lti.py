@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numba
 
-from spherectl.sim.fused import _LTIKernel
 from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["lti_output", "lti_update"]

@@ -21,24 +21,22 @@ from .motor import (
 from .motor import condition_number as torque_condition_number
 
 from . import analysis, controllers, experiments, fuzzy, motor, plotting, signals, sim
-from .signals import references
-import sys as _sys
-
-_sys.modules[__name__ + ".references"] = references  # so that `import spherectl.references` works too
+from . import references  # the short name of spherectl.signals.references (a thin module, spherectl/references.py)
 from .controllers import Controller, controller, PRESETS
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops
 from . import tuning
+from . import hardware  # issue 21: sensor, estimators, delay, coil drive
 from .tuning import tune, TuneResult
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
     "sim", "references",
     "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "check_loop", "simulate",
     "run_batch", "run_study", "monte_carlo", "sweep", "Table", "set_backend", "stack_loops", "tuning", "tune",
-    "TuneResult",
+    "TuneResult", "hardware",
     "MotorParams", "spherical_motor", "linearize_plant",
     "rotation_matrix", "euler_from_matrix", "shaft_direction", "euler_from_pointing",
     "forward_dynamics", "inverse_dynamics", "inertia_matrix", "kinetic_energy", "angular_momentum",

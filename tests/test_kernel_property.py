@@ -54,6 +54,13 @@ def _examples():
     from spherectl.motor.torque_blocks import current_allocator, torque_model_block
 
     blocks += [current_allocator(i_max=2.0, dt=DT), torque_model_block(dt=DT)]
+    from spherectl.hardware.delay import transport_delay
+    from spherectl.hardware.drive import coil_drive
+    from spherectl.hardware.estimators import velocity_estimator
+    from spherectl.hardware.sensor import sensor
+
+    blocks += [sensor(bits=12, noise=1e-5, latency=1, seed=3, dt=DT), transport_delay(2, dt=DT), coil_drive(dt=DT)]
+    blocks += [velocity_estimator(kind, dt=DT) for kind in ("difference", "levant", "kalman")]
     out = [(b.kernel, b.ninputs, b.noutputs) for b in blocks if hasattr(b, "kernel")]
     from spherectl.sim.fused import _LTIKernel
 

@@ -14,9 +14,9 @@ import spherectl as sc  # noqa: E402
 from spherectl.controllers.presets import HAND_GAINS  # noqa: E402  (expected values derived for the hand-set gains)
 from spherectl.blocks import Kernel, make_block  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
-from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
+from spherectl.sim import FusedLoop, run_sampled, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
-from spherectl.sim.compiled import (FAILURE_CODES, NotCompilable, Param, Twin, compile_loop, loop_spec,  # noqa: E402
+from spherectl.sim.compiled import (FAILURE_CODES, NotCompilable, Param, Twin, compile_loop, loop_spec, set_threads,  # noqa: E402
                                     register_twin, simulate_compiled)
 
 DT = 1e-3
@@ -59,7 +59,7 @@ def test_equals_numpy_fused_replica(compiled, name):
     loop, cl = compiled[name]
     t = time_grid(loop, 2.0)
     x0 = initial_state(loop)
-    X, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    X, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     res = simulate_compiled(cl, t, x0)
     assert np.max(np.abs(res.outputs.T - Y)) <= 1e-12
     # the run goes somewhere: the rotor moved along the circle
@@ -71,7 +71,7 @@ def test_blocks_and_last_semantics(compiled):
     loop, cl = compiled["proposed"]
     t = time_grid(loop, 0.5)
     x0 = initial_state(loop)
-    X, Y = FusedLoop(loop, precompute=False).run_sampled(t, x0)
+    X, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     cols = cl.output_columns()
     x = x0[None].copy()
     parts = []
@@ -92,7 +92,7 @@ def test_blocks_and_last_semantics(compiled):
     # without last, x has advanced one more step
     x = x0[None].copy()
     cl.run_block(t, x, cols[:0])
-    x_next = FusedLoop(loop, precompute=False).run_sampled(np.append(t, t[-1] + DT), x0)[0][-1]
+    x_next = run_sampled(FusedLoop(loop, precompute=False), np.append(t, t[-1] + DT), x0)[0][-1]
     assert np.max(np.abs(x[0] - x_next)) <= 1e-12
 
 
@@ -108,7 +108,16 @@ def test_rows_independent_of_batch_size_bitwise(compiled):
     for r in (0, 3):
         Y1, _, _ = cl.run_block(t, X0[r:r + 1].copy(), cols, last=True)
         np.testing.assert_array_equal(Y1[0], Yall[r])
-    assert numba.config.NUMBA_NUM_THREADS < 2 or cl._parallel is not cl._serial
+    # rows split over threads (one compiled variant): the same bits for any thread count and split
+    X0 = np.tile(x0, (40, 1))
+    X0[:, 3:6] += np.linspace(-0.2, 0.2, 40)[:, None] * [1, 1, 1]
+    want, _, _ = cl.run_block(t[:50], X0.copy(), cols, last=True)
+    old = set_threads(3)
+    try:
+        got, _, _ = cl.run_block(t[:50], X0.copy(), cols, last=True)
+    finally:
+        set_threads(old)
+    np.testing.assert_array_equal(got, want)
 
 
 def test_batched_parameters_equal_numpy_batch():
@@ -126,7 +135,7 @@ def test_batched_parameters_equal_numpy_batch():
     x0 = np.tile(initial_state(loop), (n, 1))
     ref = fl.kernels[fl.block_index("reference")].output(0.0, np.zeros((n, 0)), np.zeros((n, 0)))
     x0[:, fl.xs[fl.block_index("motor")]] = np.concatenate([ref[:, :3], ref[:, 3:6]], -1)
-    X, Y = fl.run_sampled(t, x0)
+    X, Y = run_sampled(fl, t, x0)
     out, code, _ = simulate_compiled(cl, t, x0)
     assert not code.any()
     assert np.max(np.abs(out - Y)) <= 1e-12
@@ -236,13 +245,13 @@ def test_structure_cache_shares_the_compiled_step(compiled):
     loop, cl = compiled["smc-bl"]
     loop2 = make_loop("smc-bl", K=0.01, lam=10.0)
     cl2 = compile_loop(FusedLoop(loop2))
-    assert cl2._serial is cl._serial          # same structure: no recompilation
+    assert cl2._step is cl._step          # same structure: no recompilation
     assert cl2.source() == cl.source() and "def run(" in cl.source() and "prange" in cl.source(parallel=True)
     assert loop_spec(cl.fused).structure() == loop_spec(cl2.fused).structure()
     t = time_grid(loop, 0.3)
     a = simulate_compiled(cl, t, initial_state(loop)).outputs
     b = simulate_compiled(cl2, t, initial_state(loop2)).outputs
-    ref = FusedLoop(loop2, precompute=False).run_sampled(t, initial_state(loop2))[1]
+    ref = run_sampled(FusedLoop(loop2, precompute=False), t, initial_state(loop2))[1]
     assert np.max(np.abs(b.T - ref)) <= 1e-12 and np.max(np.abs(a - b)) > 1e-6  # the new gains are used
 
 
@@ -277,7 +286,7 @@ def test_register_a_twin_for_a_new_kernel():
         cl = compile_loop(FusedLoop(loop))
         t = time_grid(loop, 0.2)
         res = simulate_compiled(cl, t, initial_state(loop))
-        ref = FusedLoop(loop, precompute=False).run_sampled(t, initial_state(loop))[1]
+        ref = run_sampled(FusedLoop(loop, precompute=False), t, initial_state(loop))[1]
         assert np.max(np.abs(res.outputs.T - ref)) <= 1e-12
     finally:
         register_twin(GainKernel, None)
@@ -328,7 +337,7 @@ def test_lti_block_and_weighted_wiring():
     t = time_grid(loop, 0.5)
     x0 = np.zeros(loop.nstates)
     x0[fl.xs[fl.block_index("motor")]] = [0.02, -0.01, 0.0, 0.1, 0.0, 0.0]
-    X, Y = fl.run_sampled(t, x0)
+    X, Y = run_sampled(fl, t, x0)
     out, code, _ = simulate_compiled(cl, t, x0[None])
     assert not code.any()
     assert np.max(np.abs(out[0] - Y)) <= 1e-12

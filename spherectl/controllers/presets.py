@@ -22,8 +22,10 @@ supplies the torque the task needs without saturating.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import numbers
 import warnings
+from collections.abc import Sequence
 
 from .adaptive import adaptive_switching
 from .adaptive_fuzzy import adaptive_fuzzy_equivalent
@@ -91,6 +93,7 @@ def _smc_bl(g, nominal, dt):
 def _error_blocks(g, dt):
     """Measured error and surface, plus the filtered derivative and its surface when any block uses them."""
     blocks = [tracking_error(dt=dt), sliding_surface(g["lam"], dt=dt)]
+    check_positive(g["tau_f"], "tau_f")  # checked even when no block uses it (a bad value is never silent)
     if "filtered" in (g["fis_edot"], g["switch_edot"]):
         blocks += [filtered_derivative(g["tau_f"], outputs="edot_f", dt=dt),
                    sliding_surface(g["lam"], edot="edot_f", output="S_f", name="surface_f", dt=dt)]
@@ -172,7 +175,54 @@ HAND_GAINS = {k: dict(v) for k, v in DEFAULT_GAINS.items()}
 # replace the hand-set ones for every preset the file marks final; spherectl.data.gains_source(name)
 # tells where a preset's defaults came from (budget, seed, objective, version of the tuning run).
 apply_tuned_gains(DEFAULT_GAINS)
-PRESETS = tuple(DEFAULT_GAINS)
+
+
+class PresetNames(Sequence):
+    """The preset names as a live, read-only sequence (``spherectl.PRESETS``).
+
+    It is never rebound: it reads :data:`DEFAULT_GAINS` on every use, so a preset added by
+    :func:`register_preset` shows in ``sc.PRESETS`` (and in every module that imported it)
+    at once. Compares equal to the tuple of the same names.
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> from spherectl.controllers import presets
+    >>> presets.register_preset("smc-copy", presets.BUILDERS["smc"], presets.DEFAULT_GAINS["smc"])
+    >>> "smc-copy" in sc.PRESETS, sc.PRESETS[-1], len(sc.PRESETS) == len(presets.DEFAULT_GAINS)
+    (True, 'smc-copy', True)
+    >>> presets.unregister_preset("smc-copy")
+    >>> "smc-copy" in sc.PRESETS
+    False
+    """
+
+    __slots__ = ()
+
+    def __getitem__(self, i):
+        return tuple(DEFAULT_GAINS)[i]
+
+    def __len__(self):
+        return len(DEFAULT_GAINS)
+
+    def __iter__(self):
+        return iter(tuple(DEFAULT_GAINS))
+
+    def __contains__(self, name):
+        return isinstance(name, str) and name in DEFAULT_GAINS
+
+    def __eq__(self, other):
+        if isinstance(other, (PresetNames, tuple, list)):
+            return tuple(self) == tuple(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(tuple(self))
+
+
+#: The preset names, live (:class:`PresetNames`): ``register_preset`` / ``unregister_preset`` show through it.
+PRESETS = PresetNames()
 
 
 def register_preset(name, builder, defaults):
@@ -186,22 +236,18 @@ def register_preset(name, builder, defaults):
     40.0
     >>> presets.unregister_preset("smc-fast")
     """
-    global PRESETS
     if not isinstance(name, str) or not name:
         raise TypeError(f"preset name must be a non-empty str, got {name!r}")
     if not callable(builder):
         raise TypeError("builder must be callable as builder(gains, nominal_params, dt)")
     BUILDERS[name] = builder
     DEFAULT_GAINS[name] = dict(defaults)
-    PRESETS = tuple(DEFAULT_GAINS)
 
 
 def unregister_preset(name):
     """Remove a preset added by :func:`register_preset`."""
-    global PRESETS
     BUILDERS.pop(name)
     DEFAULT_GAINS.pop(name)
-    PRESETS = tuple(DEFAULT_GAINS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,6 +307,47 @@ class Controller:
     @property
     def discontinuous(self):
         return any(getattr(getattr(b, "kernel", None), "discontinuous", False) for b in self.blocks)
+
+    @functools.cached_property
+    def system(self):
+        """The blocks as one ``control.InterconnectedSystem`` named like the controller.
+
+        Inputs: the signals no block of the controller drives (``qd``, ``qd_dot``, ``q``, ``qdot``, ...,
+        each feeding every block that reads it); outputs: every block output (``e``, ``S``, ``tau_eq``,
+        ``tau_sw``, ``tau_cmd``, ...), with their names. A :class:`Controller` hands python-control this
+        system for every attribute it does not have itself, so it goes straight into
+        ``control.interconnect([plant, reference, ctrl, actuator], ...)`` like any IO system.
+
+        Examples
+        --------
+        >>> import control, numpy as np, spherectl as sc
+        >>> ctrl = sc.controller("smc-bl", dt=1e-3)
+        >>> ctrl.input_labels[:3], ctrl.output_labels[-3:]
+        (['qd[0]', 'qd[1]', 'qd[2]'], ['tau_cmd[0]', 'tau_cmd[1]', 'tau_cmd[2]'])
+        >>> plant = sc.spherical_motor(dt=1e-3)
+        >>> ref = sc.references.circle(np.radians(20), 4.0, dt=1e-3)
+        >>> act = sc.controllers.torque_saturation(dt=1e-3)
+        >>> loop = control.interconnect([plant, ref, ctrl, act], inplist=[], outlist=["motor.q[0]"])
+        >>> loop.nstates == plant.nstates + ctrl.nstates
+        True
+        """
+        import control
+
+        blocks = list(self.blocks)
+        outs = [lab for b in blocks for lab in b.output_labels]
+        ins = list(dict.fromkeys(lab for b in blocks for lab in b.input_labels if lab not in outs))
+        return control.interconnect(blocks, inplist=ins, inputs=ins, outlist=outs, outputs=outs, name=self.name,
+                                    check_unused=False, dt=self.dt if self.dt else 0)
+
+    def __hash__(self):  # python-control keys its subsystems by object; equal controllers hash alike
+        return hash((self.name, self.blocks, self.dt))
+
+    def __getattr__(self, attr):
+        # python-control's IO-system interface (input_labels, _rhs, copy, ...) from self.system; never for
+        # dunders or the dataclass fields (pickling and copying look those up on half-built instances)
+        if attr.startswith("__") or attr in ("name", "blocks", "gains", "dt", "system"):
+            raise AttributeError(attr)
+        return getattr(self.system, attr)
 
     def _repr_html_(self):  # Jupyter: blocks and gains as tables (spherectl._repr)
         from .._repr import controller_html; return controller_html(self)  # noqa: E702

@@ -3,8 +3,8 @@
 Sampled loops run on the one stepping engine (:mod:`spherectl.sim.engine`)
 as its ``N = 1`` case: compiled whole-loop when it can, NumPy kernels
 otherwise; continuous loops integrate the fused right-hand side with
-``scipy.integrate.solve_ivp``. The initial-state policy
-(:func:`initial_states`) is shared with the batch engine.
+``scipy.integrate.solve_ivp``. The initial-state policy lives in
+:mod:`spherectl.sim.initial` (shared with the batch engine; re-exported here).
 """
 from __future__ import annotations
 
@@ -13,18 +13,18 @@ import warnings
 
 import control
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .._validation import SimulationError, as_float_array, check_positive
-from ..loops import check_loop
-from .engine import REASONS, check_limits, run_engine
+from ..loops import check_loop, sample_time
+from .engine import REASONS, deprecated_limits, run_engine
 from .fused import FusedLoop, UnsupportedBlock
+from .initial import fused_for_state, initial_state, initial_states
 from .scenarios import param_kernels
 
 __all__ = ["simulate", "initial_state", "initial_states", "time_grid", "SimulationResult",
            "METHODS", "ON_FAIL"]
 
-METHODS = ("auto", "python-control", "fused")
+METHODS = ("auto", "python-control", "fused", "c")
 ON_FAIL = ("raise", "return")
 
 
@@ -44,7 +44,7 @@ def check_memory(nbytes, what):
 
 
 def _loop_dt(loop):
-    return 0.0 if loop.dt in (0, None, True) else float(loop.dt)
+    return sample_time(loop)
 
 
 def time_grid(loop, T, output_dt=None):
@@ -82,141 +82,40 @@ def time_grid(loop, T, output_dt=None):
     if np.ndim(T) != 0:
         raise ValueError(f"T must be a horizon (float > 0) or a 1-D time array, got shape {np.shape(T)}")
     T = check_positive(T, "T")
+    if output_dt is not None and dt:
+        raise ValueError(f"output_dt is for continuous loops; a sampled loop (dt = {dt:g} s) records every sample")
     if output_dt is not None:
         output_dt = check_positive(output_dt, "output_dt")
     step = dt or (output_dt or 1e-3)
     n = T / step
     if n < 0.5:
         raise ValueError(f"T={T} is shorter than one step ({step})")
+    k = round(n)
+    if abs(n - k) > 1e-9 * max(1.0, n):
+        what = "the loop's sample time dt" if dt else "output_dt"
+        raise ValueError(f"T={T!r} is not a whole number of steps of {what} ({step:g} s): the grid would end at "
+                         f"{k * step:.6g} s, not at T; pass T = k * {step:g} (e.g. {max(k, 1) * step:.6g})")
     check_memory((n + 1) * 8.0, f"the time grid of T={T:g} s at {step:g} s ({n:.3g} steps)")
     return np.arange(int(round(n)) + 1) * step
 
 
-# ---------------------------------------------------------------- initial states (one policy)
+def check_start(fl, X0, what="x0", *, qdot_max=None, cos_margin=None):
+    """Refuse initial states (``(N, nx)``) that fail the kernels' health checks (naming the block and state).
 
-def _signal_values(fl, Y, base, n):
-    """Values ``(N, width)`` of the loop signal ``base[...]`` in the block outputs ``Y`` (None if absent)."""
-    labels = [lab for sys in fl.loop.syslist for lab in sys.output_labels]
-    cols = [j for j, lab in enumerate(labels) if lab.split("[")[0] == base]
-    return Y[:, cols] if cols else None
-
-
-def initial_states(fl, t0=0.0, n=1, *, x0=None, blocks=None):
-    """Initial states ``(n, nx)`` of the (possibly batched) fused loop ``fl``: the one policy.
-
-    Every block starts at its kernel's :meth:`~spherectl.blocks.Kernel.initial_state`,
-    except that a kernel declaring :attr:`~spherectl.blocks.Kernel.start_signals`
-    (the plant: ``("qd", "qd_dot")``) starts on the initial values of those
-    signals when time-only source blocks (the reference) output them, and
-    settling blocks (derivative filters) start at rest on their initial input.
-    ``x0`` (``(n, nx)``) replaces everything; ``blocks`` maps block names to
-    ``(n, nstates)`` states for single blocks (left alone by the settling).
-    """
-    blocks = dict(blocks or {})
-    X = np.zeros((n, fl.nx))
-    if x0 is not None:
-        X[:] = x0
-        return X
-    # time-only source outputs at t0 (references, disturbances): no states, no inputs
-    Y = np.full((n, fl.ny), np.nan)
-    for i, k in enumerate(fl.kernels):
-        if fl.xs[i].stop == fl.xs[i].start and fl.ninputs[i] == 0:
-            y = np.asarray(k.output(t0, np.zeros((n, 0)), np.zeros((n, 0))), float)
-            Y[:, fl.ys[i]] = np.broadcast_to(y, (n, fl.ys[i].stop - fl.ys[i].start))
+    The limits are each block's own (the plant's ``qdot_max``/``cos_margin``) unless overridden here."""
     for i in fl.stateful:
-        k, xs, name = fl.kernels[i], fl.xs[i], fl.names[i]
-        w = xs.stop - xs.start
-        if name in blocks:
-            X[:, xs] = blocks[name]
-            continue
-        vals = [_signal_values(fl, Y, s, n) for s in k.start_signals]
-        if k.start_signals and all(v is not None and np.isfinite(v).all() for v in vals):
-            X[:, xs] = np.broadcast_to(k.start_state(vals), (n, w))
-        else:
-            X[:, xs] = np.broadcast_to(np.asarray(k.initial_state(), float), (n, w))
-    settling = [i for i in fl.stateful if getattr(fl.kernels[i], "settles", False) and fl.names[i] not in blocks]
-    if settling:
-        Yall = np.zeros((n, fl.ny))
-        with np.errstate(all="ignore"):
-            fl.evaluate(t0, X, Yall)
-        for i in settling:
-            u = fl.block_inputs(i, Yall)
-            X[:, fl.xs[i]] = np.broadcast_to(fl.kernels[i].settled_state(u), (n, fl.xs[i].stop - fl.xs[i].start))
-    return X
-
-
-def _fused_for_state(loop, kernels=None):
-    try:
-        return FusedLoop(loop, kernels, foreign=True)
-    except (UnsupportedBlock, ValueError):
-        return None
-
-
-def initial_state(loop, x0=None, t0=0.0, *, kernels=None):
-    """Full initial state vector of ``loop``.
-
-    By default every spherectl block starts at its kernel's
-    ``initial_state()`` and the plant starts *on the reference*:
-    ``q(0) = q_d(0)``, ``qdot(0) = qd_dot(0)`` (see :func:`initial_states`).
-    ``x0`` may be a full vector or a dict ``{block_name: state}`` overriding
-    single blocks. Values must be finite.
-
-    Examples
-    --------
-    >>> import numpy as np, spherectl as sc
-    >>> dt = 1e-3
-    >>> loop = sc.closed_loop(sc.spherical_motor(dt=dt), sc.references.circle(0.3, 4.0, dt=dt),
-    ...                       sc.controller("smc-bl", dt=dt))
-    >>> x = initial_state(loop)
-    >>> ref = sc.references.circle(0.3, 4.0, dt=dt).kernel.evaluate([0.0])[0]
-    >>> bool(np.array_equal(x, ref[:6]))      # q(0) = qd(0), qdot(0) = qd_dot(0)
-    True
-    """
-    if x0 is not None and not isinstance(x0, dict):
-        x = as_float_array(x0, "x0")
-        if x.shape != (loop.nstates,):
-            raise ValueError(f"x0 must have {loop.nstates} entries (states {loop.state_labels}), got shape {x.shape}")
-        return x.copy()
-    if not isinstance(loop, control.InterconnectedSystem):  # a single block
-        k = getattr(loop, "kernel", None)
-        if isinstance(x0, dict):
-            raise TypeError("x0 as a dict names blocks of a loop; give a single system's state as an array")
-        return np.asarray(k.initial_state(), float) if k is not None and loop.nstates else np.zeros(loop.nstates)
-    overrides = dict(x0 or {})
-    names = [s.name for s in loop.syslist]
-    unknown = set(overrides) - set(names)
-    if unknown:
-        raise KeyError(f"x0 names unknown block(s) {sorted(unknown)}; blocks are {names}")
-    blocks = {}
-    for name, v in overrides.items():
-        sys = loop.syslist[names.index(name)]
-        v = as_float_array(v, f"x0[{name!r}]")
-        if v.shape != (sys.nstates,):
-            raise ValueError(f"x0[{name!r}] must have {sys.nstates} entries, got shape {v.shape}")
-        blocks[name] = v
-    fl = _fused_for_state(loop, kernels)
-    if fl is None:  # external inputs or an algebraic loop among foreign blocks: kernel defaults only
-        x = np.zeros(loop.nstates)
-        for i, sys in enumerate(loop.syslist):
-            off = loop.state_offset[i]
-            k = getattr(sys, "kernel", None)
-            v = blocks.get(sys.name, k.initial_state() if k is not None and sys.nstates else np.zeros(sys.nstates))
-            x[off:off + sys.nstates] = v
-        return x
-    return initial_states(fl, t0, 1, blocks={k: v[None] for k, v in blocks.items()})[0]
-
-
-def check_start(fl, X0, what="x0", *, qdot_max=1e3, cos_margin=1e-2):
-    """Refuse initial states (``(N, nx)``) that fail the kernels' health checks (naming the block and state)."""
-    for i in fl.stateful:
-        h = fl.kernels[i].health(X0[:, fl.xs[i]], qdot_max, cos_margin)
+        k = fl.kernels[i]
+        h = k.health(X0[:, fl.xs[i]], qdot_max, cos_margin)
         if h is not None and np.any(h):
             r = int(np.flatnonzero(h)[0])
             c = int(h[r])
-            loc = fl.kernels[i].health_detail(X0[r, fl.xs[i]], c)
+            loc = k.health_detail(X0[r, fl.xs[i]], c)
             lab = fl.loop.state_labels[fl.xs[i].start + loc]
+            own = getattr(k, "health_limits", lambda: None)() or (None, None)
+            qm = own[0] if qdot_max is None else qdot_max
+            cm = own[1] if cos_margin is None else cos_margin
             raise ValueError(f"{what}: block {fl.names[i]!r} cannot start there ({REASONS.get(c, c)} on {lab} = "
-                             f"{X0[r, fl.xs[i].start + loc]!r}; qdot_max={qdot_max}, cos_margin={cos_margin})")
+                             f"{X0[r, fl.xs[i].start + loc]!r}; qdot_max={qm}, cos_margin={cm})")
 
 
 # ---------------------------------------------------------------- the result
@@ -224,8 +123,14 @@ def check_start(fl, X0, what="x0", *, qdot_max=1e3, cos_margin=1e-2):
 class SimulationResult(control.TimeResponseData):
     """python-control's ``TimeResponseData`` with the run's status.
 
-    ``resp.plot()`` plots outputs (loops have no inputs; ``plot_inputs`` is
-    off unless the system has inputs).
+    ``resp.plot()`` draws the tracking figure of a loop with ``qd``, ``q``,
+    ``e`` and ``tau`` outputs (:func:`spherectl.plotting.plot_tracking`: desired
+    vs actual angle, error and torque per axis; a ``matplotlib`` Figure)
+    instead of python-control's one axis per output (36 stacked axes for a
+    preset loop). ``resp.plot(kind="control", ...)``, or any of
+    python-control's arguments (``outputs=``, ``plot_inputs=``, ``ax=``, ...),
+    gives python-control's own plot (a ``ControlPlot``); so does a response
+    without those signals.
 
     Attributes
     ----------
@@ -237,13 +142,40 @@ class SimulationResult(control.TimeResponseData):
     block, signal : str
         Block and state/signal at fault.
     method : str
-        ``"compiled"``, ``"fused"`` or ``"python-control"``: the engine that ran.
+        ``"compiled"``, ``"fused"``, ``"c"`` or ``"python-control"``: the engine that ran.
     """
 
     def __init__(self, *args, status="ok", reason="", t_fail=np.nan, block="", signal="", method="", **kw):
         super().__init__(*args, **kw)
         self.status, self.reason, self.t_fail, self.block, self.signal = status, reason, t_fail, block, signal
         self.method = method
+
+    def plot(self, *args, kind="auto", title=None, **kwargs):
+        """The tracking figure (``kind="tracking"``; the default for loops) or python-control's plot.
+
+        Parameters
+        ----------
+        kind : {"auto", "tracking", "control"}
+            ``"auto"``: the tracking figure when the outputs hold ``qd``, ``q``, ``e``, ``tau`` and no
+            python-control argument is given, else python-control's :meth:`TimeResponseData.plot`.
+        title : str, optional
+            Figure title.
+        *args, **kwargs
+            python-control's plot arguments (``kind="control"``).
+        """
+        if kind not in ("auto", "tracking", "control"):
+            raise ValueError(f"kind must be 'auto', 'tracking' or 'control', got {kind!r}")
+        labels = set(self.output_labels or ())
+        tracking = all(f"{b}[0]" in labels for b in ("qd", "q", "e", "tau"))
+        if kind == "tracking" or (kind == "auto" and tracking and not args and not kwargs):
+            if not tracking:
+                raise ValueError("kind='tracking' needs the outputs qd, q, e and tau (a spherectl closed loop)")
+            from ..plotting import plot_tracking
+
+            return plot_tracking(self, title=title or self.title)
+        if title is not None:
+            kwargs["title"] = title
+        return super().plot(*args, **kwargs)
 
 
 def _response(loop, t, Y, X, U=None, **status):
@@ -288,7 +220,8 @@ def _first_nonfinite(loop, t, Y, X):
 # ---------------------------------------------------------------- simulate
 
 def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", output_dt=None, rtol=1e-7,
-             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=1e3, cos_margin=1e-2):
+             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=None, cos_margin=None,
+             max_evals=None):
     """Simulate a closed loop and return python-control's ``TimeResponseData``.
 
     Parameters
@@ -300,7 +233,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     x0, X0 : array_like or dict, optional
         Initial state (``X0`` is python-control's spelling; give one); see
         :func:`initial_state` (default: plant on the reference). Must be finite
-        and pass the blocks' checks (e.g. ``|qdot| <= qdot_max``).
+        and pass the blocks' checks (e.g. the plant's ``|qdot| <= qdot_max``).
     U : array_like, optional
         External inputs, for systems that have some (python-control's ``U``:
         a scalar or ``(ninputs, n_t)``); refused for loops without inputs.
@@ -309,8 +242,10 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
         (``{"switching.K": 0.01}``, or loop-wide names such as ``{"lam": 30}``
         that set every holder; see :mod:`spherectl.sim.scenarios`); python-control's
         ``params`` argument means the same.
-    method : {"auto", "python-control", "fused"}
+    method : {"auto", "python-control", "fused", "c"}
         ``"python-control"``: ``control.input_output_response``.
+        ``"c"``: the whole sampled loop generated as C (:func:`spherectl.codegen.c_loop`), built with
+        the system C compiler (refused with :class:`~spherectl.codegen.CompilerNotFound` without one).
         ``"fused"``: spherectl's engine on the same block kernels (compiled
         whole-loop step when available, else NumPy), much faster.
         ``"auto"`` (default) is ``"fused"`` where possible; loops it cannot
@@ -319,16 +254,23 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     output_dt : float, optional
         Output spacing for continuous loops (default 1 ms).
     rtol, atol, solver, max_step
-        ``scipy.integrate.solve_ivp`` settings for continuous loops.
+        ``scipy.integrate.solve_ivp`` settings for continuous loops (``max_step``:
+        None or ``inf`` for no limit, else a positive step in seconds).
+    max_evals : int, optional
+        Budget of right-hand-side evaluations of a continuous run on spherectl's
+        engine (default ``max(20000, 100 x number of output points)``): a stiff,
+        diverging loop makes adaptive solvers take ever smaller steps, and would
+        run for minutes; past the budget the run fails (reason ``"solver step
+        limit"``) as ``on_fail`` says.
     on_fail : {"raise", "return"}
         On divergence or a non-finite signal: raise :class:`~spherectl.SimulationError`
         (default) or return the result with ``status="failed"`` (outputs NaN
         from the failure on; ``reason``, ``t_fail``, ``block``, ``signal`` say
         what happened).
-    qdot_max, cos_margin : float
-        A sampled run whose ``|qdot|`` exceeds ``qdot_max`` (rad/s) has
-        diverged; one whose ``|cos beta|`` falls below ``cos_margin`` met the
-        Euler singularity (checked on every state before the plant steps).
+    qdot_max, cos_margin : float, optional
+        Deprecated (``DeprecationWarning``): the health limits are plant fields,
+        :func:`spherectl.spherical_motor` ``(qdot_max=..., cos_margin=...)``. Given
+        here, they still override the plant's for this run.
 
     Returns
     -------
@@ -372,10 +314,13 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
                          "or close the loop")
     if U is not None and not loop.ninputs:
         raise ValueError("U was given but the loop has no external inputs")
-    qdot_max, cos_margin = check_limits(qdot_max, cos_margin)
+    qdot_max, cos_margin = deprecated_limits(qdot_max, cos_margin, "simulate")
+    max_step = _check_max_step(max_step)
     t = time_grid(loop, T, output_dt)
     fl = None
     reason = ""
+    if method == "c":
+        return _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin)
     if method in ("auto", "fused") and U is None:
         try:
             base = FusedLoop(loop)
@@ -393,7 +338,7 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
     check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
     if not fl.dt:
-        return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail)
+        return _simulate_continuous(fl, loop, t, X0v, rtol, atol, solver, max_step, on_fail, max_evals)
     res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin)
     Y = fl.outputs_from_columns(res.recorded[0])
     X = res.states[0]
@@ -404,17 +349,110 @@ def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", o
     return _response(loop, t, Y, X, method=how)
 
 
-def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail):
+def _simulate_c(loop, t, x0, U, params, on_fail, qdot_max, cos_margin):
+    """``method="c"``: the engine on the loop's generated C step (spherectl.codegen)."""
+    from ..codegen import c_loop
+
+    if U is not None:
+        raise ValueError("method='c' runs closed loops only (no external inputs U)")
+    base = FusedLoop(loop)
+    fl = FusedLoop(loop, param_kernels(base, params)) if params else base
+    if not fl.dt:
+        raise ValueError("method='c' needs a sampled loop (dt > 0); continuous loops run with method='fused'")
+    cl = c_loop(fl, qdot_max=qdot_max, cos_margin=cos_margin)
+    kernels = {n: k for n, k in zip(fl.names, fl.kernels)}
+    X0v = initial_state(loop, x0, t0=float(t[0]), kernels=kernels)
+    check_start(fl, X0v[None], qdot_max=qdot_max, cos_margin=cos_margin)
+    check_memory(t.size * (fl.nx + loop.noutputs) * 8.0 * 2, f"recording {t.size} steps of {loop.name!r}")
+    res = run_engine(fl, t, X0v[None], record=True, record_states=True, qdot_max=qdot_max, cos_margin=cos_margin,
+                     compiled=cl)
+    Y = fl.outputs_from_columns(res.recorded[0])
+    X = res.states[0]
+    if res.code[0]:
+        return _fail(on_fail, loop, t, Y, X, reason=res.reason[0], t_fail=float(res.t_fail[0]), block=res.block[0],
+                     signal=res.signal[0], method="c", exc=res.exception)
+    return _response(loop, t, Y, X, method="c")
+
+
+def _check_max_step(max_step):
+    """``max_step`` of ``solve_ivp``: None or ``inf`` (no limit), else a positive finite step (s)."""
+    if max_step is None:
+        return None
+    if isinstance(max_step, (bool, np.bool_)) or not isinstance(max_step, (int, float, np.integer, np.floating)):
+        raise TypeError(f"max_step must be None (no limit) or a positive number of seconds, got {max_step!r}")
+    if max_step == np.inf:
+        return None
+    if not max_step > 0 or not np.isfinite(max_step):
+        raise ValueError(f"max_step must be None or inf (no limit) or a positive step in seconds, got {max_step!r}")
+    return float(max_step)
+
+
+#: Default right-hand-side evaluation budget of a continuous run: per output point, and at least.
+EVALS_PER_POINT, MIN_EVALS = 100, 20_000
+
+
+def _check_max_evals(max_evals, n_points):
+    """The right-hand-side evaluation budget of a continuous run (default ``max(MIN_EVALS, 100 n_points)``)."""
+    if max_evals is None:
+        return max(MIN_EVALS, EVALS_PER_POINT * n_points)
+    from .._validation import check_count
+
+    return check_count(max_evals, "max_evals")
+
+
+def _integrate(fun, t, x0, solver, rtol, atol, max_step, max_evals):
+    """``solve_ivp(fun, (t[0], t[-1]), x0, t_eval=t, ...)`` step by step, stopped after ``max_evals``
+    right-hand-side evaluations (a stiff, diverging loop makes adaptive solvers take ever smaller steps).
+
+    Returns ``(X, status, message, t_stop, reached)``: ``X`` ``(n_t, nx)``, its first ``reached`` rows
+    computed (NaN after); ``status`` 0 (finished), -1 (solver failed) or -2 (evaluation budget spent).
+    """
+    import scipy.integrate as si
+
+    methods = {m: getattr(si, m) for m in ("RK23", "RK45", "DOP853", "Radau", "BDF", "LSODA")}
+    if isinstance(solver, type) and issubclass(solver, si.OdeSolver):
+        cls = solver
+    elif isinstance(solver, str) and solver in methods:
+        cls = methods[solver]
+    else:
+        raise ValueError(f"solver must be one of {sorted(methods)} (scipy.integrate.solve_ivp methods) or an "
+                         f"OdeSolver class, got {solver!r}")
     kw = {"max_step": max_step} if max_step else {}
-    sol = solve_ivp(fl.rhs, (t[0], t[-1]), x0, t_eval=t, method=solver, rtol=rtol, atol=atol, **kw)
-    if not sol.success:
-        raise SimulationError(f"solve_ivp failed in fused simulation of {loop.name!r}: {sol.message}",
-                              reason="solver failed")
-    X = sol.y.T
-    Y = np.zeros((t.size, fl.ny))
-    for k, tk in enumerate(t):
-        fl.evaluate(tk, X[k], Y[k])
+    ode = cls(fun, float(t[0]), np.asarray(x0, float), float(t[-1]), rtol=rtol, atol=atol, **kw)
+    X = np.full((t.size, np.size(x0)), np.nan)
+    X[0] = x0
+    i = 1  # next output point (t[0] is the initial state, as solve_ivp's t_eval includes it)
+    while True:
+        message = ode.step()
+        if ode.status == "failed":
+            return X, -1, message, float(ode.t), i
+        i_new = int(np.searchsorted(t, ode.t, side="right"))
+        if i_new > i:
+            X[i:i_new] = ode.dense_output()(t[i:i_new]).T
+            i = i_new
+        if ode.status == "finished":
+            return X, 0, "", float(ode.t), i
+        if ode.nfev >= max_evals:
+            return X, -2, (f"the {solver} solver spent its budget of {max_evals} right-hand-side evaluations "
+                           f"by t = {ode.t:.6g} s (last step {ode.t - ode.t_old:.3g} s): a stiff or diverging loop; "
+                           "lower the gains, use a sampled loop (dt > 0) or a stiff solver ('Radau', 'BDF'), "
+                           "or raise max_evals"), float(ode.t), i
+
+
+def _simulate_continuous(fl, loop, t, x0, rtol, atol, solver, max_step, on_fail, max_evals=None):
+    max_evals = _check_max_evals(max_evals, t.size)
+    X, status, message, t_stop, reached = _integrate(fl.rhs, t, x0, solver, rtol, atol, max_step, max_evals)
+    Y = np.full((t.size, fl.ny), np.nan)
+    for k in range(reached):
+        fl.evaluate(t[k], X[k], Y[k])
     Yout = fl.loop_outputs(Y)
+    if status:
+        reason = "solver step limit" if status == -2 else "solver failed"
+        bad = _first_nonfinite(loop, t[:reached], Yout[:reached], X[:reached])
+        if bad is not None:  # it went non-finite before the solver gave up: report that first
+            return _finish(loop, t, Yout, X, on_fail, "fused")
+        return _fail(on_fail, loop, t, Yout, X, reason=f"{reason}: {message}", t_fail=t_stop, block="", signal="",
+                     method="fused")
     return _finish(loop, t, Yout, X, on_fail, "fused")
 
 
@@ -446,7 +484,7 @@ def _locate_failure(loop, t, x0, params):
 
 def _simulate_python_control(loop, t, x0, U, params, rtol, atol, solver, max_step, on_fail):
     if params:
-        fl = _fused_for_state(loop)
+        fl = fused_for_state(loop)
         if fl is not None:
             param_kernels(fl, params)  # same naming and checks as the fused path
     X0v = initial_state(loop, x0, t0=float(t[0]))

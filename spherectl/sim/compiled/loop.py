@@ -5,6 +5,7 @@ import numpy as np
 
 from ..._backend import numba_available, use_numba
 from .registry import NotCompilable
+from .threads import run_rows
 
 __all__ = ["compile_loop", "CompiledLoop", "simulate_compiled", "FAILURE_CODES"]
 
@@ -49,8 +50,8 @@ class CompiledLoop:
         self._args = {}
         from .codegen import compiled_step
 
-        self._serial = compiled_step(spec, parallel=False)
-        self._parallel = None
+        # one compiled variant for every N: rows are split over threads (see threads()), not prange
+        self._step = compiled_step(spec, parallel=False)
 
     @property
     def nx(self):
@@ -79,21 +80,7 @@ class CompiledLoop:
             self._args = {N: tuple(args)}  # keep one batch size (memory)
         return self._args[N]
 
-    def _runner(self, N):
-        if N == 1:
-            return self._serial
-        if self._parallel is None:
-            import numba
-
-            if numba.config.NUMBA_NUM_THREADS < 2:
-                self._parallel = self._serial
-            else:
-                from .codegen import compiled_step
-
-                self._parallel = compiled_step(self.spec, parallel=True)
-        return self._parallel
-
-    def run_block(self, t_block, x, out_cols, *, last=False, states=None):
+    def run_block(self, t_block, x, out_cols, *, last=False, states=None, metrics=None, metric_cols=None, k0=0):
         """Run the steps at the times ``t_block`` on every row of ``x``.
 
         Step ``k`` (python-control's sampled semantics): checks on ``x_k``,
@@ -115,6 +102,11 @@ class CompiledLoop:
         states : ndarray (N, nb, nx), optional
             Filled with the states ``x_k`` at every step of the block (NaN
             from a row's failure on); C-contiguous float64.
+        metrics : StreamingMetrics, optional
+            Metrics of ``N`` rows, accumulated inside the step from the
+            columns ``metric_cols`` of ``Y`` (``e`` then ``tau``, ``C`` each);
+            ``k0``: index of ``t_block[0]`` in ``metrics.t``. A failing row's
+            metrics are meaningless (the caller discards them).
 
         Returns
         -------
@@ -158,9 +150,21 @@ class CompiledLoop:
                 raise ValueError(f"states must be a C-contiguous float64 array of shape {(N, nb, self.nx)}")
         code = np.zeros(N, np.int8)
         kfail = np.full(N, -1, np.int64)
+        if metrics is not None:
+            mcols = np.ascontiguousarray(metric_cols, dtype=np.int64)
+            if metrics.R != N or mcols.shape != (2 * metrics.C,):
+                raise ValueError(f"metrics must be for {N} rows with 2 x {metrics.C} metric_cols, got "
+                                 f"{metrics.R} rows and {mcols.shape}")
+            # a tile of DFT weights shared by the rows pays off for many rows; a few read the tables
+            mk0, origin, hf, MS, MX, MW, MCOS, MSIN, mb0 = metrics.compiled_args(int(k0), nb, tile=N >= TILE_ROWS)
+            mon, mt = True, metrics.t
+        else:
+            mon, mcols, mk0, origin, hf, mt, mb0 = False, _NO_COLS, 0, 0.0, False, _NO_T, 1
+            MS, MX, MW, MCOS, MSIN = _NO_S, _NO_X, _NO_W, _NO_T, _NO_T
         if nb:
-            self._runner(N)(tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
-                            *args)
+            fixed = (tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
+                     mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW, MCOS, MSIN, int(mb0)) + args
+            run_rows(self._step, N, fixed)
         return Yrec, code, kfail
 
     def source(self, parallel=False):
@@ -178,7 +182,16 @@ class CompiledLoop:
         return None if sel is None else np.arange(self.ny)[sel]
 
 
-def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
+#: Rows from which a block's DFT weights are built once as a tile (fewer rows read them from the tables).
+TILE_ROWS = 64
+_NO_COLS = np.zeros(0, np.int64)
+_NO_T = np.zeros(1)
+_NO_S = np.zeros((0, 0))
+_NO_X = np.zeros((0, 0, 0))
+_NO_W = np.zeros((0, 0))
+
+
+def compile_loop(fused, *, qdot_max=None, cos_margin=None):
     """Compile a sampled loop into one numba step function.
 
     Parameters
@@ -186,8 +199,9 @@ def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
     fused : FusedLoop or control.InterconnectedSystem
         The loop (kernels possibly stacked over ``N`` scenarios with
         :meth:`~spherectl.blocks.Kernel.batched`).
-    qdot_max, cos_margin : float
-        Health limits of :meth:`CompiledLoop.run_block` (rad/s; ``|cos beta|``).
+    qdot_max, cos_margin : float, optional
+        Health limits of :meth:`CompiledLoop.run_block` (rad/s; ``|cos beta|``); default the
+        blocks' own (the plant's fields, :meth:`~spherectl.sim.fused.FusedLoop.health_limits`).
 
     Returns
     -------
@@ -220,6 +234,13 @@ def compile_loop(fused, *, qdot_max=1e3, cos_margin=1e-2):
     from .spec import loop_spec
 
     fl = _fused(fused)
+    if qdot_max is None or cos_margin is None:
+        own = fl.health_limits()
+        if own is None:
+            raise NotCompilable("the blocks hold different health limits (qdot_max, cos_margin); the compiled "
+                                "step checks one pair")
+        qdot_max = own[0] if qdot_max is None else qdot_max
+        cos_margin = own[1] if cos_margin is None else cos_margin
     spec = loop_spec(fl, _infer_n(fl))
     return CompiledLoop(fl, spec, qdot_max, cos_margin)
 
@@ -246,7 +267,7 @@ def _infer_n(fl):
     return sizes.pop() if sizes else 1
 
 
-def simulate_compiled(loop, t, x0, *, kernels=None, qdot_max=1e3, cos_margin=1e-2):
+def simulate_compiled(loop, t, x0, *, kernels=None, qdot_max=None, cos_margin=None):
     """Simulate a sampled loop with the compiled step on the time points ``t``.
 
     Parameters

@@ -181,8 +181,12 @@ def test_docs_page_examples_run(page, tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", src, re.S)
     assert blocks, f"{page} has no python examples"
     ns = {}
+    import linecache
+
     for i, block in enumerate(blocks):
-        exec(compile(block, f"{page}[{i}]", "exec"), ns)
+        name = f"{page}[{i}]"
+        linecache.cache[name] = (len(block), None, block.splitlines(True), name)  # as a notebook cell: laws'
+        exec(compile(block, name, "exec"), ns)                                     # source stays readable
 
 
 def test_benchmark_example_in_docs_is_collected_and_runs(tmp_path):

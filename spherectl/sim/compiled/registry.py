@@ -271,7 +271,11 @@ def law_twin(kernel):
     tw = _LAW_TWINS.get(key)
     if tw is not None:
         return tw
-    src, params, axis = law_source(kernel)
+    try:
+        src, params, axis = law_source(kernel)
+    except OSError as exc:  # inspect.getsource: a law typed where its text is not kept (python -c, exec)
+        raise NotCompilable(f"{cls.__name__}: the source of its law is not available ({exc}); define the kernel "
+                            "in a module or a notebook cell", missing_twin=True) from None
     mod = _law_module(src)
     stateful = bool(kernel.ports()[1])
 

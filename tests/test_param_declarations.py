@@ -7,6 +7,8 @@ goes through the field's ``param(...)`` declaration and the one key resolver
 """
 from __future__ import annotations
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
@@ -130,3 +132,43 @@ def test_one_resolver_for_every_path():
         a = resolve_params(names, kernels, params)
         b = resolve_params(list(fl.names), list(fl.kernels), params)
         assert {names[i]: sorted(f) for i, f in a.items()} == {fl.names[i]: sorted(f) for i, f in b.items()}
+
+
+# ---------------------------------------------------------------- property: every path accepts exactly what the constructor accepts
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_LOOPS = {p: loop_for(p) for p in ("sta", "smc", "pid")}
+_KEYS = [("sta", "switching.k1"), ("sta", "switching.Kv"), ("smc", "switching.K"), ("smc", "switching.phi"),
+         ("smc", "reference.radius"), ("smc", "reference.omega"), ("smc", "equivalent.kp"), ("pid", "pid.tf"),
+         ("pid", "pid.u_max"), ("smc", "motor.tol")]
+_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1e-300, 1.4, 1.6]))
+
+
+def _accepts(fn):
+    try:
+        fn()
+        return True
+    except (ValueError, TypeError, KeyError):
+        return False
+
+
+@settings(max_examples=60, deadline=None)
+@given(which=st.sampled_from(_KEYS), value=_VALUES)
+def test_every_path_accepts_what_the_constructor_accepts(which, value):
+    from spherectl.blocks import resolve_params
+    from spherectl.sim.scenarios import batched_kernels
+
+    preset, key = which
+    loop = _LOOPS[preset]
+    block, field = key.split(".")
+    sysb = next(s for s in loop.syslist if s.name == block)
+    k = sysb.kernel
+    fields = {f.name: getattr(k, f.name) for f in dataclasses.fields(k)}
+    fields[field] = value
+    ctor = _accepts(lambda: type(k)(**fields))                      # the kernel's constructor, one scenario
+    names, kernels = [s.name for s in loop.syslist], [s.kernel for s in loop.syslist]
+    assert _accepts(lambda: resolve_params(names, kernels, {key: value})) == ctor          # simulate(params=)
+    assert _accepts(lambda: loop._update_params({key: value})) == ctor                    # python-control params
+    if not type(k).declared[field].static:
+        assert _accepts(lambda: batched_kernels(loop, {key: [value, value]})) == ctor     # batches and sweeps

@@ -18,7 +18,7 @@ _DYN = "motor/_dynamics.c"
 _MAM = "fuzzy/_mamdani.c"
 
 #: twin function reference -> (C function, source files in dependency order)
-C_FUNCTIONS = {}
+C_FUNCTIONS: dict[str, tuple[str, tuple[str, ...]]] = {}
 
 
 def _add(module, files, *names):
@@ -35,7 +35,7 @@ _add("spherectl.controllers._twin_adaptive_fuzzy", ["controllers/_adaptive_fuzzy
 _add("spherectl.signals._twin", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
 
-_TEXT = {}
+_TEXT: dict[str, str] = {}
 
 
 def source_text(rel):

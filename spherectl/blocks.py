@@ -97,7 +97,7 @@ def param(*, axis=False, rule=None, default=dataclasses.MISSING, static=False, s
     >>> Gain(-1.0)
     Traceback (most recent call last):
     ...
-    ValueError: Gain.k must be > 0 (finite), got -1.0
+    ValueError: k must be > 0 (finite), got -1.0
     """
     spec = ParamSpec(bool(axis), rule, bool(static), bool(structural), shared,
                      tuple(choices) if choices is not None else None, doc, below, bool(table))

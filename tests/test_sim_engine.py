@@ -154,12 +154,15 @@ def test_non_finite_block_output_is_reported_with_its_block():
     loop = make_loop("smc-bl", noise=False)
     loop = sc.replace_block(loop, sc.blocks.make_block(_Glitch(), inputs=["tau_cmd"], outputs=["tau"],
                                                        name="actuator", dt=DT))
-    with pytest.raises(SimulationError) as info:
-        sc.simulate(loop, 0.03)
+    from spherectl.sim.engine import NoTwinWarning
+
+    with pytest.raises(SimulationError) as info, pytest.warns(NoTwinWarning, match="block 'actuator'"):
+        sc.simulate(loop, 0.03)  # _Glitch has no twin: the loop says so as it falls back to NumPy
     e = info.value
     assert (e.block, e.signal, e.reason) == ("actuator", "tau[0]", "non-finite output")
     assert e.t == pytest.approx(0.011)
-    b = sc.run_batch(loop, 0.03, {"switching.K": [0.004, 0.005]})
+    with pytest.warns(NoTwinWarning):
+        b = sc.run_batch(loop, 0.03, {"switching.K": [0.004, 0.005]})
     assert b.reason.tolist() == ["non-finite output"] * 2 and b.fail_block.tolist() == ["actuator"] * 2
 
 

@@ -1,5 +1,5 @@
 /* Adaptive fuzzy switching block in C, as the numba twins adaptive_output / adaptive_update of
- * spherectl.sim.compiled.twins.control: zeta_s(S) from stacked piecewise-linear membership tables,
+ * spherectl.controllers._twin_model: zeta_s(S) from stacked piecewise-linear membership tables,
  * tau_sw_j = theta_s_j . zeta_s_j + Kv_j S_j, theta_s' = gamma S zeta_s (forward Euler, clipped). */
 
 SC_FN sc_real sc_pwl_value(sc_real x, sc_arr XS, sc_arr SA, sc_arr SB, sc_arr JX, sc_arr JV, int64_t m)

@@ -1,4 +1,4 @@
-/* Adaptive fuzzy equivalent block in C, as the numba twin spherectl.sim.compiled.twins.adaptive_fuzzy:
+/* Adaptive fuzzy equivalent block in C, as the numba twin spherectl.controllers._twin_adaptive_fuzzy:
  * zeta = normalised min-rule strengths of the triangular e x edot grid (the sum in NumPy's pairwise
  * order), tau_eq_j = theta_j . zeta_j, and the projected forward-Euler adaptation of theta. */
 

@@ -1,4 +1,4 @@
-/* Fuzzy equivalent block in C, as the numba twins of spherectl.sim.compiled.twins.fuzzy:
+/* Fuzzy equivalent block in C, as the numba twins of spherectl.controllers._twin_fuzzy:
  * tau_eq_j = k_u_j fis(clip(k_e_j e_j), clip(k_d_j edot_j)) with the FIS as its exact Mamdani tables
  * (needs spherectl/fuzzy/_mamdani.c) or as its bilinear lookup table (LookupFIS._interp). */
 

@@ -1,5 +1,5 @@
 /* Inverse-dynamics block (model-based equivalent part, computed torque) in C, as the numba twin
- * spherectl.sim.compiled.twins.control:inverse_dynamics_output. Needs spherectl/motor/_dynamics.c.
+ * spherectl.controllers._twin_model:inverse_dynamics_output. Needs spherectl/motor/_dynamics.c.
  * u = (qd_ddot, e, edot, q, qdot); tau = H(q) a + N(q, qdot), a = qd_ddot + kd edot + kp e. */
 SC_FN void sc_inverse_dynamics_output(double t, const sc_real *x, const sc_real *u, sc_real *y, sc_real Ia,
                                       sc_real Ip, sc_arr fr, sc_real mgl, sc_arr kp, sc_arr kd)

@@ -1,5 +1,5 @@
 /* Rotor dynamics and the plant's sampled step in C: the one C copy of spherectl.motor._numba_dynamics
- * (bias, forward, inverse, zoh_row) and of the plant twin (spherectl.sim.compiled.twins.plant).
+ * (bias, forward, inverse, zoh_row) and of the plant twin (spherectl.motor._twin_plant).
  * Same operations in the same order as the NumPy and numba kernels (compile without -ffast-math and
  * with -ffp-contract=off), so results agree with them to the rounding of sin/cos. */
 

@@ -1,4 +1,4 @@
-/* Time-only sources in C, as the numba twins of spherectl.sim.compiled.twins.signals: references
+/* Time-only sources in C, as the numba twins of spherectl.signals._twin: references
  * (circle, step, ramp, sine), the counter-based noise (splitmix64 words, Box-Muller) and the step, sine
  * and summed disturbances. The generator's constants (SC_NOISE_*) and SC_SAMPLE_EPS are written by
  * spherectl.codegen from spherectl.signals.noise / disturbance (one source of truth). */

@@ -414,6 +414,7 @@ def sine(amplitude, frequency, *, phase=0.0, offset=0.0, name="reference", dt=0)
 @dataclasses.dataclass(frozen=True)
 class CallableKernel(SignalKernel):
     """Reference from user callables; missing derivatives by central differences of step ``h``."""
+    twin = False  # calls the user's Python functions: NumPy only, by design (no NoTwinWarning)
 
     f: Callable
     df: Optional[Callable] = None

@@ -1,6 +1,7 @@
 """Compiled (numba) simulation of whole sampled loops.
 
-Every block kernel has a numba *twin* (:mod:`.registry`, :mod:`.twins`);
+Every block kernel has a numba *twin* (:mod:`.registry`): generated from its elementwise laws, or hand-written
+beside the kernel and named by its ``twin`` attribute;
 :func:`compile_loop` fuses a :class:`~spherectl.sim.fused.FusedLoop`'s ordered
 block graph into one generated, njit-compiled step function that loops over
 time and over scenarios inside compiled code (:mod:`.codegen`); the step is

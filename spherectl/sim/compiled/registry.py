@@ -169,6 +169,8 @@ def _hand_twin(kernel):
         if cls in _REGISTRY:
             return _REGISTRY[cls] or False
         ref = vars(cls).get("twin")
+        if ref is False:  # NumPy only by design (e.g. a user's Python callable): not compilable, no warning
+            raise NotCompilable(f"kernel {cls.__name__} runs on NumPy only (it calls Python code)")
         if ref is not None:
             return _load_ref(ref, cls)
     return None

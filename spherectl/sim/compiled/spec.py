@@ -117,8 +117,10 @@ def loop_spec(fused, n=1):
     >>> loop = sc.closed_loop(sc.spherical_motor(dt=dt), sc.references.circle(0.35, 4.0, dt=dt),
     ...                       sc.controller("smc-bl", dt=dt))
     >>> spec = loop_spec(sc.sim.FusedLoop(loop))
-    >>> [(b.name, b.output.split(":")[1]) for b in spec.blocks][:3]
-    [('reference', 'circle_output'), ('error', 'error_output_measured'), ('surface', 'surface_output')]
+    >>> [(b.name, b.output.split(":")[1]) for b in spec.blocks][:3]   # error, surface: twins generated from laws
+    [('reference', 'circle_output'), ('error', 'output'), ('surface', 'output')]
+    >>> spec.blocks[1].output.startswith("spherectl_law_")
+    True
     >>> [spec.blocks[i].name for i in spec.order][:2], spec.blocks[0].shared
     (['reference', 'motor'], True)
     """

@@ -12,6 +12,7 @@ import control
 import numpy as np
 
 from ._validation import check_dt, check_name
+from .blocks import params_checked
 from .controllers import Controller, torque_saturation
 
 __all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop", "sample_time"]
@@ -297,8 +298,8 @@ def _wire(blocks, name, dt=None):
             raise _continuous_sign_error(rough)
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    loop = check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
-                                           check_unused=False, dt=common_dt))
+    loop = check_loop(params_checked(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs,
+                                                          name=name, check_unused=False, dt=common_dt)))
     loop.params = loop_params(blocks)
     return loop
 

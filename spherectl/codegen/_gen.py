@@ -147,7 +147,7 @@ def constants():
     """``#define`` lines of the constants the C sources read from Python (one source of truth)."""
     from ..signals import noise
     from ..signals.disturbance import SAMPLE_EPS
-    from ..sim.compiled.twins import plant
+    from ..motor import _twin_plant as plant
 
     L = [f"#define SC_Q_MAX {_lit(plant.Q_MAX, 'f')}", f"#define SC_SAMPLE_EPS {_lit(SAMPLE_EPS, 'f')}"]
     for nm in ("G", "H", "M1", "M2"):

@@ -17,23 +17,22 @@ _PKG = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _DYN = "motor/_dynamics.c"
 _MAM = "fuzzy/_mamdani.c"
 
-_T = "spherectl.sim.compiled.twins."
 #: twin function reference -> (C function, source files in dependency order)
 C_FUNCTIONS: dict[str, tuple[str, tuple[str, ...]]] = {}
 
 
 def _add(module, files, *names):
     for n in names:
-        C_FUNCTIONS[f"{_T}{module}:{n}"] = (f"sc_{n}", tuple(files))
+        C_FUNCTIONS[f"{module}:{n}"] = (f"sc_{n}", tuple(files))
 
 
-_add("plant", [_DYN], "motor_output", "motor_update", "motor_update_dist", "motor_check")
-_add("control", [_DYN, "controllers/_model_based.c"], "inverse_dynamics_output")
-_add("control", ["controllers/_adaptive.c"], "adaptive_output", "adaptive_update")
-_add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_mamdani_output")
-_add("fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")  # one file holds both
-_add("adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
-_add("signals", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
+_add("spherectl.motor._twin_plant", [_DYN], "motor_output", "motor_update", "motor_update_dist", "motor_check")
+_add("spherectl.controllers._twin_model", [_DYN, "controllers/_model_based.c"], "inverse_dynamics_output")
+_add("spherectl.controllers._twin_model", ["controllers/_adaptive.c"], "adaptive_output", "adaptive_update")
+_add("spherectl.controllers._twin_fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_mamdani_output")
+_add("spherectl.controllers._twin_fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")  # one file holds both
+_add("spherectl.controllers._twin_adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
+_add("spherectl.signals._twin", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
 
 _TEXT: dict[str, str] = {}

@@ -18,6 +18,7 @@ class DelayKernel(Kernel):
     The buffer starts at zero: before ``t = 0`` the command was 0 (the
     amplifier was off), so the first ``samples`` outputs are 0.
     """
+    twin = "spherectl.hardware._twin:TWIN_DELAY"  # hand twin, loaded lazily
 
     samples: int = param(structural=True, default=1, doc="delay (samples)")
     width: int = param(structural=True, default=3, doc="channels")

@@ -71,6 +71,7 @@ class SensorKernel(Kernel):
     ``(N, 3)``), ``seed`` an integer (batched ``(N,)``); ``latency`` and ``dt``
     are one value per batch.
     """
+    twin = "spherectl.hardware._twin:TWIN_SENSOR"  # hand twin, loaded lazily
 
     resolution: np.ndarray = param(axis=True, rule="nonnegative", doc="quantisation step (rad); 0: none")
     noise: np.ndarray = param(axis=True, rule="nonnegative", doc="white-noise standard deviation (rad)")

@@ -11,7 +11,7 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
                            check_flag, check_health_limits)
-from ..blocks import Kernel, make_block, signal_names
+from ..blocks import Kernel, make_block, param, signal_names
 from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS
@@ -38,18 +38,21 @@ class MotorKernel(Kernel):
     step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
     ``qdot_max`` and ``cos_margin`` are the plant's health limits (:meth:`health`).
     """
+    twin = "spherectl.motor._twin_plant:TWIN_MOTOR"  # hand twin, loaded lazily
 
-    params: Any  # MotorParams or ParamBatch
-    dt: float = 0.0
-    substeps: int = 1
-    disturbance: bool = False
-    tol: float = SINGULAR_COS
-    qdot_max: float = QDOT_MAX
-    cos_margin: float = COS_MARGIN
+    params: Any = param(doc="MotorParams or ParamBatch (checked by check_value)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
+    substeps: int = param(structural=True, default=1, doc="RK4 steps per sample")
+    disturbance: bool = param(structural=True, default=False, doc="whether a disturbance input d is added")
+    tol: float = param(rule="nonnegative", static=True, default=SINGULAR_COS,
+                       doc="|cos beta| below which the rotor is singular")
+    qdot_max: float = param(rule="positive_inf", static=True, default=QDOT_MAX,
+                            doc="health limit: |qdot| above it (rad/s) is a diverged run")
+    cos_margin: float = param(rule="nonnegative", static=True, default=COS_MARGIN,
+                              doc="health limit: |cos beta| below it met the singularity")
 
     nstates = 6
     feedthrough = False
-    unbatchable = ("dt", "substeps", "disturbance", "tol", "qdot_max", "cos_margin")
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):

@@ -222,13 +222,13 @@ def plot_robustness(curves):
     fig, ax = plt.subplots(1, 3, figsize=(11, 3.4), constrained_layout=True)
     b = curves["bits"]
     ax[0].semilogy([k for k, _ in b], [m["rms_e_deg"] for _, m in b], "o-")
-    ax[0].set(xlabel="sensor resolution (bits per turn)", ylabel="RMS tracking error (deg)")
+    ax[0].set(xlabel="sensor resolution (bits per turn)", ylabel="RMS tracking error (deg)", xticks=[k for k, _ in b])
     d = curves["delay"]
-    ax[1].semilogy([k for k, _ in d], [m["rms_e_deg"] for _, m in d], "o-")
-    ax[1].set(xlabel="transport delay (samples)", xticks=[k for k, _ in d])
+    ax[1].plot([k for k, _ in d], [m["rms_e_deg"] for _, m in d], "o-")
+    ax[1].set(xlabel="transport delay (samples)", xticks=[k for k, _ in d], ylim=(0, None))
     e = curves["estimator"]
-    ax[2].bar(range(len(e)), [m["rms_e_deg"] for _, m in e])
-    ax[2].set(xticks=range(len(e)), xticklabels=[k for k, _ in e], xlabel="velocity estimator", yscale="log")
+    ax[2].bar(range(len(e)), [m["rms_e_deg"] for _, m in e])   # bars from 0: a linear axis
+    ax[2].set(xticks=range(len(e)), xticklabels=[k for k, _ in e], xlabel="velocity estimator")
     fig.suptitle(f"{curves.get('preset', 'proposed')} under realistic sensing and actuation "
                  "(others at the realistic defaults)")
     return fig

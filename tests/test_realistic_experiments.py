@@ -85,3 +85,18 @@ def test_judge_runs_every_row():
         ("nominal", "ideal"), ("uncertain+noise", "ideal"), ("nominal", "realistic"), ("uncertain+noise", "realistic")]
     assert all(r["status"] == "ok" for r in rows)
     assert np.isnan(rows[0]["i_peak"]) and rows[2]["i_peak"] > 0
+
+
+def test_robustness_figure_draws_the_given_numbers():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    row = lambda v: {"rms_e_deg": v}  # noqa: E731
+    curves = {"bits": [(8, row(1.0)), (14, row(0.02))], "delay": [(0, row(0.017)), (3, row(0.027))],
+              "estimator": [("difference", row(0.02)), ("levant", row(0.026)), ("kalman", row(0.018))]}
+    fig = R.plot_robustness(curves)
+    ax = fig.axes
+    assert len(ax) == 3
+    assert ax[0].lines[0].get_ydata().tolist() == [1.0, 0.02]
+    assert [p.get_height() for p in ax[2].patches] == [0.02, 0.026, 0.018]
+    assert ax[1].get_ylim()[0] == 0

@@ -51,7 +51,7 @@ def test_actuator_experiment(benchmark, reference, case):
     res = benchmark.pedantic(_run, args=(backend, batch), rounds=3 if case == "compiled-batch" else 1,
                              warmup_rounds=0)
     assert np.allclose([r.metrics["rms_e_deg"] for r in res], reference, rtol=1e-9)
-    steps = len(res) * int(round(T_BENCH / res[0].scenario.dt))
+    steps = len(res) * int(round(T_BENCH / res[0].case.dt))
     RESULTS[case] = benchmark.stats.stats.min / steps * 1e6
 
 

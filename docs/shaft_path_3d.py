@@ -9,10 +9,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from spherectl.experiments import Scenario, run  # noqa: E402
+from spherectl.experiments import Case, run  # noqa: E402
 from spherectl.plotting import plot_shaft_path, scenario_title  # noqa: E402
 
-sc = Scenario("readme", "proposed-adaptive", uncertainty=0.3, noise_fraction=0.4, initial_offset_deg=(8.0, -8.0, 0.0),
+sc = Case("readme", "proposed-adaptive", uncertainty=0.3, noise_fraction=0.4, initial_offset_deg=(8.0, -8.0, 0.0),
               T=8.0, t_start=4.0)
 res = run(sc)
 fig = plot_shaft_path(res.response, title="shaft tip on the sphere: proposed-adaptive controller, plant inertia +30 %,\n"

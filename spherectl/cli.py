@@ -243,12 +243,12 @@ def _simulate(args, parser):
     if not args.json:
         _say(f"simulating {args.controller} for {args.duration:g} s (the first run of a loop structure compiles "
              "its step; later runs start at once)")
-    from .experiments.scenario import Scenario, run
+    from .experiments.scenario import Case, run
 
     T = args.duration
     t_start = T / 2 if args.t_start is None else args.t_start
     try:
-        sc = Scenario("cli", args.controller, gains=_parse_gains(args.gain, parser), uncertainty=args.uncertainty,
+        sc = Case("cli", args.controller, gains=_parse_gains(args.gain, parser), uncertainty=args.uncertainty,
                       noise_fraction=args.noise, seed=args.seed, radius_deg=args.radius, period=args.period,
                       dt=args.dt, T=T, t_start=t_start)
         res = run(sc)

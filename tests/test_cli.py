@@ -136,12 +136,12 @@ def test_fis_show_table2_prints_the_printed_table(capsys):
 
 def test_csv_precision_and_units(tmp_path):
     """7 significant digits: the file reproduces the simulation to a relative 5e-7."""
-    from spherectl.experiments.scenario import Scenario, run
+    from spherectl.experiments.scenario import Case, run
 
     out = tmp_path / "run.csv"
     assert main(["simulate", "--controller", "pid", "--T", "0.3", "--csv", str(out)]) == 0
     data = np.loadtxt(out, delimiter=",", skiprows=1)
-    ref = run(Scenario("cli", "pid", seed=1, radius_deg=20.0, period=4.0, dt=1e-3, T=0.3, t_start=0.15)).response
+    ref = run(Case("cli", "pid", seed=1, radius_deg=20.0, period=4.0, dt=1e-3, T=0.3, t_start=0.15)).response
     full = np.column_stack([ref.time, ref.outputs.T])
     np.testing.assert_allclose(data, full, rtol=5e-7, atol=1e-12 * np.abs(full).max())
     header = out.read_text().splitlines()[0].split(",")

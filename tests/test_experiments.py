@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from spherectl.experiments import (
-    FIGURES, Scenario, ScenarioResult, claim_verdicts, comparison_scenarios, reference_torque, reproduce, run,
+    FIGURES, Case, CaseResult, claim_verdicts, comparison_scenarios, reference_torque, reproduce, run,
     run_table, table_csv,
 )
 from spherectl.motor import MotorParams
@@ -11,13 +11,13 @@ from spherectl.motor import MotorParams
 
 def test_scenario_validation():
     with pytest.raises(ValueError, match="t_start"):
-        Scenario("x", "smc", T=1.0, t_start=2.0)
+        Case("x", "smc", T=1.0, t_start=2.0)
     with pytest.raises(ValueError, match="noise_fraction"):
-        Scenario("x", "smc", noise_fraction=-0.1)
+        Case("x", "smc", noise_fraction=-0.1)
     with pytest.raises(ValueError, match="actuator"):
-        Scenario("x", "smc", actuator="hydraulic")
+        Case("x", "smc", actuator="hydraulic")
     with pytest.raises(ValueError, match="unknown controller"):
-        run(Scenario("x", "lqg", T=0.1, t_start=0.0))
+        run(Case("x", "lqg", T=0.1, t_start=0.0))
 
 
 def test_uncertain_scenario_scales_the_plant_not_the_model():
@@ -27,7 +27,7 @@ def test_uncertain_scenario_scales_the_plant_not_the_model():
 
 
 def test_reference_torque_is_the_inverse_dynamics_of_the_circle():
-    tau = reference_torque(Scenario("x", "ctc"))
+    tau = reference_torque(Case("x", "ctc"))
     assert tau.shape == (4000, 3)
     # steady circle: the alpha and beta torques are periodic with zero mean over a period (to discretisation)
     assert np.all(np.abs(tau.mean(0)[:2]) < 1e-3 * np.abs(tau).max())
@@ -45,13 +45,13 @@ def test_comparison_table_rerun_gives_identical_csv():
 def _fake(name, **m):
     base = {"rms_e_deg": 1.0, "chatter_tv": 1.0, "chatter_hf": 0.1, "status": "ok"}
     ctrl = name.split("/")[0]
-    return ScenarioResult(Scenario(name, ctrl if ctrl != "lambda" else "proposed"), None, {**base, **m})
+    return CaseResult(Case(name, ctrl if ctrl != "lambda" else "proposed"), None, {**base, **m})
 
 
 def _lam(lams, conv, unstable):
     out = []
     for lam, c, u in zip(lams, conv, unstable):
-        r = ScenarioResult(Scenario(f"l{lam}", "proposed", gains={"lam": lam}), None,
+        r = CaseResult(Case(f"l{lam}", "proposed", gains={"lam": lam}), None,
                            {"t_conv": c, "unstable": u, "status": "ok"})
         out.append(r)
     return out
@@ -60,7 +60,7 @@ def _lam(lams, conv, unstable):
 def _lyap(frac):
     m = {"n": 100, "cond_fraction": 0.5, "v_fall_cond": frac, "vs_fall_cond": frac, "v_fall_all": 0.5,
          "vs_fall_all": 0.5, "rate_agreement": 0.01, "em_rms": 1e-3, "alpha_median": 0.2, "v_ratio": 0.1}
-    return {"proof": ScenarioResult(Scenario("l", "proposed-adaptive"), None, m)}
+    return {"proof": CaseResult(Case("l", "proposed-adaptive"), None, m)}
 
 
 def test_verdicts_follow_the_numbers():
@@ -150,7 +150,7 @@ def test_on_surface_lambda_sweep_follows_the_ideal_sliding_time(hand_gains):
         conv = [r.metrics["t_conv"] for r in res]
         assert all(a > b for a, b in zip(conv, conv[1:])), (ctrl, conv)  # falls with lambda
         for r in res[:3]:  # ideal sliding e0 exp(-lambda t): ln(10)/lambda into the 0.5 deg band
-            lam = r.scenario.gains["lam"]
+            lam = r.case.gains["lam"]
             assert r.metrics["t_conv"] == pytest.approx(np.log(10) / lam, rel=0.12), (ctrl, lam)
         assert lambda_limits(res)["lam_follow"] >= 20.0
     # a run still outside the band at the horizon is a failure, not "stable"

@@ -13,11 +13,11 @@ def test_version_has_one_source():
 
 def test_tuning_noise_power_equals_the_experiments_reference_torque_power():
     # tuning computes its noise level without importing experiments; the two must agree bit for bit
-    from spherectl.experiments.scenario import Scenario, reference_torque
+    from spherectl.experiments.scenario import Case, reference_torque
     from spherectl.signals import noise_power_for_fraction
     from spherectl.tuning.scenarios import NOISE_FRACTION, NOISE_SAMPLE_TIME, _noise_power
 
-    want = noise_power_for_fraction(reference_torque(Scenario("noise", "smc")), NOISE_FRACTION,
+    want = noise_power_for_fraction(reference_torque(Case("noise", "smc")), NOISE_FRACTION,
                                     sample_time=NOISE_SAMPLE_TIME)
     np.testing.assert_array_equal(_noise_power(), want)
 
@@ -87,3 +87,29 @@ def test_old_engine_arguments_warn_and_still_override_the_plant():
     with pytest.warns(DeprecationWarning, match="plant fields"):
         b = sc.run_batch(_kicked_loop(qdot_max=50.0), 0.05, n=1, qdot_max=np.inf, cos_margin=0.0, metrics=False)
     assert b.reason[0] != "qdot limit"
+
+
+def test_the_three_scenarios_have_distinct_names_and_the_old_ones_warn():
+    import pytest
+
+    from spherectl import experiments, tuning
+    from spherectl.experiments import scenario as exp_scenario
+    from spherectl.tuning import scenarios as tun_scenarios
+
+    case = experiments.Case("x", "smc")
+    for mod, old, new in ((experiments, "Scenario", experiments.Case), (exp_scenario, "Scenario", experiments.Case),
+                          (experiments, "ScenarioResult", experiments.CaseResult),
+                          (tuning, "ScenarioSet", tuning.EvalSet), (tun_scenarios, "ScenarioSet", tuning.EvalSet)):
+        with pytest.warns(DeprecationWarning, match=f"{old} is deprecated"):
+            assert getattr(mod, old) is new
+    with pytest.warns(DeprecationWarning):
+        from spherectl.experiments import Scenario  # from-imports of the old name still work
+    assert Scenario("x", "smc") == case
+    res = experiments.CaseResult(case, None, {})
+    with pytest.warns(DeprecationWarning, match="use CaseResult.case"):
+        assert res.scenario is case
+    with pytest.raises(AttributeError):
+        experiments.NoSuchName  # noqa: B018
+    # the batch meaning keeps "scenario" (sim.scenarios), and none of the three names are shared any more
+    assert {"Case", "CaseResult"} <= set(experiments.__all__) and "EvalSet" in tuning.__all__
+    assert not {"Scenario", "ScenarioResult"} & set(experiments.__all__) and "ScenarioSet" not in tuning.__all__

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 
 import spherectl as sc  # noqa: E402
 from spherectl import plotting  # noqa: E402
-from spherectl.experiments import Scenario, ScenarioResult  # noqa: E402
+from spherectl.experiments import Case, CaseResult  # noqa: E402
 from spherectl.plotting import (animate_rotor, plot_actuator_limits, plot_capability, plot_comparison,  # noqa: E402
                                 plot_lambda_sweep, plot_shaft_path, plot_tracking)
 
@@ -156,12 +156,12 @@ def test_comparison_labels_say_quantity_and_unit(metric, label):
 
 def test_lambda_sweep_and_actuator_labels():
     r = _resp("smc-bl", T=0.2)
-    res = [ScenarioResult(Scenario(f"lam{lam}", "smc-bl", gains={"lam": lam}, initial_offset_deg=(5, 0, 0)), r,
+    res = [CaseResult(Case(f"lam{lam}", "smc-bl", gains={"lam": lam}, initial_offset_deg=(5, 0, 0)), r,
                           {"t_conv": 0.1, "rms_e_deg": 0.2}) for lam in (5.0, 10.0)]
     fig = plot_lambda_sweep(res)
     check_labels(fig, units=False)
     assert "smc-bl" in fig._suptitle.get_text() and "5 deg" in fig._suptitle.get_text()
-    act = [ScenarioResult(Scenario("a", "proposed", i_max=i), None, {"rms_e_deg": 0.1 / i}) for i in (0.01, 0.1, 1.0)]
+    act = [CaseResult(Case("a", "proposed", i_max=i), None, {"rms_e_deg": 0.1 / i}) for i in (0.01, 0.1, 1.0)]
     fig = plot_actuator_limits(act)
     check_labels(fig)
 

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure  # noqa: E402
 import spherectl as sc  # noqa: E402
 from spherectl.plotting import (layout_once, minmax_decimate, plot_capability, plot_lambda_sweep,  # noqa: E402
                                 plot_tracking, save_figure)
-from spherectl.experiments import Scenario, ScenarioResult  # noqa: E402
+from spherectl.experiments import Case, CaseResult  # noqa: E402
 
 DT = 1e-3
 
@@ -106,7 +106,7 @@ def test_decimated_tracking_lines_span_the_raw_data_and_give_the_same_axes(resp)
 
 
 def test_decimated_lambda_sweep_keeps_each_error_lines_extent(resp):
-    res = [ScenarioResult(Scenario(f"lam{lam}", "smc", gains={"lam": lam}), resp, {"t_conv": 0.1})
+    res = [CaseResult(Case(f"lam{lam}", "smc", gains={"lam": lam}), resp, {"t_conv": 0.1})
            for lam in (5.0, 10.0)]
     en = np.maximum(np.degrees(np.max(np.abs(sc.analysis.signal(resp, "e")), axis=1)), 1e-8)
     fig = plot_lambda_sweep(res, max_points=30)

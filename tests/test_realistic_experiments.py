@@ -4,7 +4,7 @@ import pytest
 
 import spherectl as sc
 from spherectl.experiments import realistic as R
-from spherectl.experiments.scenario import Scenario, build_loop
+from spherectl.experiments.scenario import Case, build_loop
 
 DT = 1e-3
 
@@ -31,7 +31,7 @@ def test_claims_restated_from_the_realistic_rows_and_changes_flagged():
 
 
 def test_hardware_metrics_use_the_true_error_and_the_coil_signals():
-    s = Scenario("smc-bl/nominal", "smc-bl", T=0.06, t_start=0.02)
+    s = Case("smc-bl/nominal", "smc-bl", T=0.06, t_start=0.02)
     loop = build_loop(s, disturbance=True, hardware=sc.hardware.realistic(DT))
     assert [b.name for b in loop.syslist if b.name in ("drive", "actuator")] == ["drive"]
     prev = sc.set_backend("numpy")
@@ -55,7 +55,7 @@ def test_hardware_metrics_use_the_true_error_and_the_coil_signals():
 
 
 def test_build_loop_refuses_a_drive_with_the_coil_actuator():
-    s = Scenario("x", "smc-bl", actuator="coils")
+    s = Case("x", "smc-bl", actuator="coils")
     with pytest.raises(ValueError, match="replaces the actuator"):
         build_loop(s, hardware=sc.hardware.realistic(DT))
     loop = build_loop(s, hardware=sc.hardware.realistic(DT, drive=False))   # sensing only: keeps the coils
@@ -63,7 +63,7 @@ def test_build_loop_refuses_a_drive_with_the_coil_actuator():
 
 
 def test_tuner_training_sets_can_include_the_realistic_condition():
-    from spherectl.tuning import ScenarioSet, training_sets
+    from spherectl.tuning import EvalSet, training_sets
     from spherectl.tuning.scenarios import _merge_key, build_loop as tune_loop
 
     sets = training_sets(2, T=0.5, t_start=0.2, n_offset=0, realistic=True)
@@ -75,7 +75,7 @@ def test_tuner_training_sets_can_include_the_realistic_condition():
     assert {"sensor", "estimator", "delay", "drive"} <= set(names) and "actuator" not in names
     assert "hardware" not in sets["train"].describe()                 # ideal sets describe themselves as before
     with pytest.raises(TypeError, match="hardware must be None or a dict"):
-        ScenarioSet("bad", ("circle", 20.0, 4.0), real.params, real.seeds, hardware="realistic")
+        EvalSet("bad", ("circle", 20.0, 4.0), real.params, real.seeds, hardware="realistic")
 
 
 @pytest.mark.slow

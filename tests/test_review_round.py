@@ -47,9 +47,9 @@ def test_stack_probe_floor_is_per_output_not_global():
 
 
 def test_scenario_set_offset_must_have_three_entries():
-    """ScenarioSet took any initial_offset_deg: (5.0,) broadcast silently to 5 deg on *every* axis in x0.motor
+    """EvalSet took any initial_offset_deg: (5.0,) broadcast silently to 5 deg on *every* axis in x0.motor
     (evaluate / evaluate_sets ran a different experiment than the one described), 5.0 failed later with
-    "'float' object is not iterable". Scenario refuses both; ScenarioSet must too, naming the argument."""
+    "'float' object is not iterable". Scenario refuses both; EvalSet must too, naming the argument."""
     from spherectl.tuning import training_set
 
     base = training_set(1, T=0.2, t_start=0.1, noise=False)
@@ -119,12 +119,12 @@ def test_reproduce_says_when_an_explicit_tuned_is_dropped_by_quick(tmp_path, mon
 
 
 def test_evaluate_sets_refuses_a_list_of_sets_by_name():
-    """evaluate_sets(preset, cands, [set_a, set_b]) failed with "'ScenarioSet' object is not iterable" (from
-    dict()); the error must name the argument and the expected {name: ScenarioSet} mapping."""
+    """evaluate_sets(preset, cands, [set_a, set_b]) failed with "'EvalSet' object is not iterable" (from
+    dict()); the error must name the argument and the expected {name: EvalSet} mapping."""
     from spherectl.tuning import evaluate_sets, training_set
 
     a = training_set(1, T=0.2, t_start=0.1, noise=False)
-    with pytest.raises(TypeError, match=r"sets must be a dict \{name: ScenarioSet\}"):
+    with pytest.raises(TypeError, match=r"sets must be a dict \{name: EvalSet\}"):
         evaluate_sets("smc-bl", [{}], [a])
 
 
@@ -195,7 +195,7 @@ def test_paper_lyapunov_refuses_what_is_not_a_result():
 
     bad = _failed(lyapunov_scenario(T=0.2), "diverged")
     for what in (iter([bad]), 3.0):
-        with pytest.raises(TypeError, match="ScenarioResult"):
+        with pytest.raises(TypeError, match="CaseResult"):
             paper_lyapunov(what)
 
 

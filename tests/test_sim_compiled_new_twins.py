@@ -11,7 +11,7 @@ import spherectl as sc  # noqa: E402
 from spherectl.controllers.presets import HAND_GAINS  # noqa: E402  (expected values derived for the hand-set gains)
 from spherectl.controllers import adaptive_fuzzy_equivalent, super_twisting  # noqa: E402
 from spherectl.controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel  # noqa: E402
-from spherectl.experiments.scenario import Scenario, build_loop, initial_plant_state  # noqa: E402
+from spherectl.experiments.scenario import Case, build_loop, initial_plant_state  # noqa: E402
 from spherectl.fuzzy import paper_fis  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
 from spherectl.sim import FusedLoop, run_sampled, initial_state, time_grid  # noqa: E402
@@ -23,7 +23,7 @@ N = 6
 TOL = 1e-12
 DT = 1e-3
 PRESETS = ["sta", "proposed-sta", "proposed", "proposed-adaptive"]
-OFFSET = initial_plant_state(Scenario("offset", "sta", initial_offset_deg=(1.0, -0.5, 0.3)))  # {"motor": x0}
+OFFSET = initial_plant_state(Case("offset", "sta", initial_offset_deg=(1.0, -0.5, 0.3)))  # {"motor": x0}
 rng = np.random.default_rng(20261215)
 
 
@@ -206,7 +206,7 @@ def test_preset_loop_equals_input_output_response(compiled, name):
 @pytest.mark.parametrize("name", ["proposed-sta", "proposed-adaptive"])
 def test_experiment_loop_compiles(name):
     # the experiments' loop: noise at 40 % of the reference-torque power, saturating actuator, uncertain plant
-    s = Scenario(name, name, noise_fraction=0.4, uncertainty=0.3, torque_limit=0.05, T=0.3, t_start=0.1,
+    s = Case(name, name, noise_fraction=0.4, uncertainty=0.3, torque_limit=0.05, T=0.3, t_start=0.1,
                  initial_offset_deg=(2.0, 1.0, -1.0))
     loop = build_loop(s)
     cl = compile_loop(FusedLoop(loop))

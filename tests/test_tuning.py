@@ -8,7 +8,7 @@ from scipy.optimize import minimize_scalar
 
 import spherectl as sc
 from spherectl.data import apply_tuned_gains, load_tuned_gains
-from spherectl.tuning import (PENALTY, ITAEObjective, ScenarioSet, TrackingObjective, evaluate, minimise,
+from spherectl.tuning import (PENALTY, ITAEObjective, EvalSet, TrackingObjective, evaluate, minimise,
                               population_plan, search_space, training_set, training_sets, tune)
 
 SMALL = training_set(2, T=1.0, t_start=0.5)
@@ -58,7 +58,7 @@ def test_tuner_finds_itae_optimal_damping_under_ctc(hand_gains):
     w = 20.0  # the ctc preset's default omega, kept fixed
     z_star = minimize_scalar(lambda z: _itae_free_response(z, w), bounds=(0.3, 1.5), method="bounded",
                              options={"xatol": 1e-7}).x
-    train = ScenarioSet("itae", ("step", 0.0, 0.0, 0.0), (sc.MotorParams.default(),), (0,), None,
+    train = EvalSet("itae", ("step", 0.0, 0.0, 0.0), (sc.MotorParams.default(),), (0,), None,
                         T=1.5, t_start=0.0, initial_offset_deg=(3.0, 3.0, 3.0))
     r = tune("ctc", train=train, objective=ITAEObjective(), bounds={"zeta": (0.3, 1.5)}, budget=60, seed=0)
     assert sorted(r.gains) == ["zeta"]

@@ -8,13 +8,13 @@ import spherectl as sc
 from spherectl.analysis import metrics as M
 from spherectl.controllers import torque_saturation
 from spherectl.signals import band_limited_white_noise
-from spherectl.tuning import ScenarioSet, compare, heldout_verdicts, pareto_figure, training_set
+from spherectl.tuning import EvalSet, compare, heldout_verdicts, pareto_figure, training_set
 from spherectl.tuning.scenarios import NOISE_SAMPLE_TIME, reference_block
 
 TRAIN = training_set(1, T=1.0, t_start=0.5)
-HELD = {"circle": ScenarioSet("circle", ("circle", 30.0, 3.0), (sc.MotorParams.default().scaled(Ia=1.5, Ip=1.5),),
+HELD = {"circle": EvalSet("circle", ("circle", 30.0, 3.0), (sc.MotorParams.default().scaled(Ia=1.5, Ip=1.5),),
                               (77,), TRAIN.noise_power, T=1.0, t_start=0.5),
-        "step": ScenarioSet("step", ("step", 15.0, 0.2, 0.5), (sc.MotorParams.default().replace(com_offset=1e-4),),
+        "step": EvalSet("step", ("step", 15.0, 0.2, 0.5), (sc.MotorParams.default().replace(com_offset=1e-4),),
                             (78,), TRAIN.noise_power, T=1.0, t_start=0.5)}
 
 
@@ -104,7 +104,7 @@ def test_merged_sets_equal_one_batch_per_set():
 def test_evaluate_sets_refuses_bad_input():
     from spherectl.tuning import evaluate_sets
 
-    with pytest.raises(TypeError, match=r"sets\['x'\] must be a ScenarioSet"):
+    with pytest.raises(TypeError, match=r"sets\['x'\] must be an EvalSet"):
         evaluate_sets("sta", [{}], {"x": 3})
     with pytest.raises(ValueError, match="candidates must hold"):
         evaluate_sets("sta", [], {"train": TRAIN})

@@ -95,7 +95,7 @@ def _trajectory(result):
     from ..controllers import DEFAULT_GAINS, controller
     from ..controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel
 
-    s, r = result.scenario, result.response
+    s, r = result.case, result.response
     ctrl = controller(s.controller, s.nominal, dt=s.dt, **s.gains)
     k = ctrl.block("equivalent").kernel
     if not isinstance(k, AdaptiveFuzzyEquivalentKernel):
@@ -141,9 +141,9 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
 
     Parameters
     ----------
-    result : ScenarioResult or sequence of them
+    result : CaseResult or sequence of them
         The run(s) to examine (responses must be kept).
-    fit_result : ScenarioResult or sequence of them, optional
+    fit_result : CaseResult or sequence of them, optional
         Long noise-free run(s) to estimate one ``theta*`` on (default the examined runs).
     band : float
         Only samples with every ``|S_j| > band`` (rad/s) are counted.
@@ -167,15 +167,15 @@ def paper_lyapunov(result, fit_result=None, *, band=0.0):
                                             else [fit_result])
     if not runs or not fits:
         raise ValueError("paper_lyapunov needs at least one run and one fit run")
-    from .scenario import ScenarioResult
+    from .scenario import CaseResult
 
     for what, group in (("run", runs), ("fit run", fits)):
         for r in group:
-            if not isinstance(r, ScenarioResult):
-                raise TypeError(f"paper_lyapunov: each {what} must be a ScenarioResult (pass one or a list of them), "
+            if not isinstance(r, CaseResult):
+                raise TypeError(f"paper_lyapunov: each {what} must be a CaseResult (pass one or a list of them), "
                                 f"got {type(r).__name__}")
             if r.response is None:
-                raise ValueError(f"paper_lyapunov: {what} {r.scenario.name!r} has no response "
+                raise ValueError(f"paper_lyapunov: {what} {r.case.name!r} has no response "
                                  f"({r.metrics.get('status', 'not kept')}); it needs finished runs with responses")
     trs = [_trajectory(r) for r in runs]
     fts = trs if fit_result is None else [_trajectory(f) for f in fits]

@@ -13,7 +13,7 @@ import io
 
 import numpy as np
 
-from .scenario import Scenario, run_many
+from .scenario import Case, run_many
 
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
@@ -23,9 +23,9 @@ __all__ = [
 
 #: The three figures of the paper's results section.
 FIGURES = {
-    "fig1_proposed_nominal": Scenario("fig1_proposed_nominal", "proposed"),
-    "fig2_smc_uncertain_noise": Scenario("fig2_smc_uncertain_noise", "smc", uncertainty=0.3, noise_fraction=0.4),
-    "fig3_proposed_uncertain_noise": Scenario("fig3_proposed_uncertain_noise", "proposed", uncertainty=0.3,
+    "fig1_proposed_nominal": Case("fig1_proposed_nominal", "proposed"),
+    "fig2_smc_uncertain_noise": Case("fig2_smc_uncertain_noise", "smc", uncertainty=0.3, noise_fraction=0.4),
+    "fig3_proposed_uncertain_noise": Case("fig3_proposed_uncertain_noise", "proposed", uncertainty=0.3,
                                               noise_fraction=0.4),
 }
 
@@ -38,7 +38,7 @@ CONDITIONS = (("nominal", 0.0, 0.0), ("nominal+noise", 0.0, 0.4), ("uncertain", 
 
 def comparison_scenarios(T=8.0, t_start=4.0):
     """Six controllers under {nominal, 30 % inertia error} x {no noise, 40 % noise}."""
-    return [Scenario(f"{c}/{label}", c, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    return [Case(f"{c}/{label}", c, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
             for c in TABLE_CONTROLLERS for label, u, n in CONDITIONS]
 
 
@@ -59,7 +59,7 @@ def lambda_scenarios(controller="proposed", lambdas=LAMBDAS, T=4.0):
     the sweep.)
     """
     off = LAMBDA_OFFSET_DEG
-    return [Scenario(f"lambda/{controller}/{lam:g}", controller, gains={"lam": lam}, T=T, t_start=T / 2,
+    return [Case(f"lambda/{controller}/{lam:g}", controller, gains={"lam": lam}, T=T, t_start=T / 2,
                      initial_offset_deg=(off, -off, off), on_surface=True) for lam in lambdas]
 
 
@@ -73,7 +73,7 @@ def convergence_evidence(result):
     """
     from ..analysis.metrics import signal, time_to_band
 
-    lam = float(np.max(result.scenario.gains.get("lam", 0.0)))
+    lam = float(np.max(result.case.gains.get("lam", 0.0)))
     t_ideal = float(np.log(LAMBDA_OFFSET_DEG / CONV_BAND_DEG) / lam) if lam > 0 else float("nan")
     if result.response is None:
         return {"t_conv": float("inf"), "t_ideal": t_ideal, "final_e_deg": float("inf"), "unstable": True}
@@ -99,7 +99,7 @@ def lambda_limits(results, *, follow=0.25):
     """
     from ..motor import MotorParams
 
-    lams = [float(r.scenario.gains["lam"]) for r in results]
+    lams = [float(r.case.gains["lam"]) for r in results]
     conv = [r.metrics["t_conv"] for r in results]
     fail = [r.metrics["unstable"] for r in results]
     lam_follow = float("nan")
@@ -109,7 +109,7 @@ def lambda_limits(results, *, follow=0.25):
         lam_follow = lam
     failing = [lam for lam, f in zip(lams, fail) if f]
     Ia, e0 = MotorParams.default().Ia, np.radians(LAMBDA_OFFSET_DEG)
-    dt = results[0].scenario.dt
+    dt = results[0].case.dt
     nxt = [lam for lam in lams if lam > lam_follow] if np.isfinite(lam_follow) else lams
     return {"lam_follow": lam_follow, "lam_fastest": lams[int(np.argmin(conv))],
             "lam_fail": failing[0] if failing else float("nan"),
@@ -137,7 +137,7 @@ def lyapunov_scenario(T=2.0, *, projection=False, offset=LYAPUNOV_OFFSETS[0]):
     tag = "preset" if projection else "proof"
     name = f"lyapunov/proposed-adaptive/{tag}" + ("" if tuple(offset) == LYAPUNOV_OFFSETS[0] else
                                                   "/" + ",".join(f"{v:g}" for v in offset))
-    return Scenario(name, "proposed-adaptive", gains=gains, uncertainty=0.3, T=T, t_start=T / 2,
+    return Case(name, "proposed-adaptive", gains=gains, uncertainty=0.3, T=T, t_start=T / 2,
                     initial_offset_deg=tuple(float(v) for v in offset))
 
 
@@ -148,12 +148,12 @@ def lyapunov_scenarios(T=2.0, *, projection=False, offsets=LYAPUNOV_OFFSETS):
 
 def actuator_scenarios(i_max_values=(2.0, 0.02, 0.01, 0.005), T=8.0):
     """Proposed and SMC with the coil allocator + PM torque model in the loop, at decreasing current limits."""
-    return [Scenario(f"coils/{c}/{i:g}A", c, actuator="coils", i_max=i, uncertainty=0.3, noise_fraction=0.4, T=T)
+    return [Case(f"coils/{c}/{i:g}A", c, actuator="coils", i_max=i, uncertainty=0.3, noise_fraction=0.4, T=T)
             for c in ("proposed", "smc-bl") for i in i_max_values]
 
 
 def run_table(scenarios, *, progress=None, batch=True):
-    """Run scenarios; returns the list of :class:`~spherectl.experiments.scenario.ScenarioResult`.
+    """Run scenarios; returns the list of :class:`~spherectl.experiments.scenario.CaseResult`.
 
     Consecutive scenarios that differ only in plant uncertainty, noise level
     and seed (the four conditions of one controller) run as one batch
@@ -178,14 +178,14 @@ def table_csv(results):
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(TABLE_COLUMNS)
     for r in results:
-        row = {**dataclasses.asdict(r.scenario), **r.metrics}
+        row = {**dataclasses.asdict(r.case), **r.metrics}
         w.writerow([_fmt(row[c]) for c in TABLE_COLUMNS])
     return buf.getvalue()
 
 
 def _get(results, name):
     for r in results:
-        if r.scenario.name == name:
+        if r.case.name == name:
             return r.metrics
     raise KeyError(name)
 
@@ -222,12 +222,12 @@ def claim_verdicts(table, lam_results, lyap):
 
     Parameters
     ----------
-    table : list of ScenarioResult
+    table : list of CaseResult
         The comparison table.
     lam_results : dict
-        ``{controller: [ScenarioResult with convergence_evidence metrics]}``.
+        ``{controller: [CaseResult with convergence_evidence metrics]}``.
     lyap : dict
-        ``{"proof": ScenarioResult[, "preset": ScenarioResult]}`` with
+        ``{"proof": CaseResult[, "preset": CaseResult]}`` with
         :func:`~spherectl.experiments.lyapunov.paper_lyapunov` metrics.
 
     Returns
@@ -244,7 +244,7 @@ def claim_verdicts(table, lam_results, lyap):
                 "verdict": _verdict(ok1)})
     smc2 = _get(table, "smc/uncertain+noise")
     props = [(c, _get(table, f"{c}/uncertain+noise")) for c in ("proposed", "proposed-adaptive")
-             if any(r.scenario.name == f"{c}/uncertain+noise" for r in table)]
+             if any(r.case.name == f"{c}/uncertain+noise" for r in table)]
     oks = [p["rms_e_deg"] < smc2["rms_e_deg"] for _, p in props]
     v2 = "holds" if all(oks) else ("partially holds" if any(oks) else "does not hold")
     out.append({"claim": 2, "text": "Under parametric uncertainty and 40 % band-limited white noise, SMC "
@@ -256,7 +256,7 @@ def claim_verdicts(table, lam_results, lyap):
                 "verdict": v2})
     parts, ev3 = {}, []
     for ctrl, res in lam_results.items():
-        lams = [r.scenario.gains["lam"] for r in res]
+        lams = [r.case.gains["lam"] for r in res]
         conv = [r.metrics["t_conv"] for r in res]
         unst = [r.metrics["unstable"] for r in res]
         stable = [i for i, u in enumerate(unst) if not u]

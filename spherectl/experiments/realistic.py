@@ -24,7 +24,7 @@ import numpy as np
 
 from ..analysis import metrics as M
 from ..controllers import PRESETS
-from .scenario import Scenario, build_loop, initial_plant_state, scenario_metrics
+from .scenario import Case, build_loop, initial_plant_state, scenario_metrics
 
 __all__ = ["REALISTIC_CONDITIONS", "judge", "robustness", "claims_under_realistic", "hardware_metrics", "realistic_csv",
            "realistic_markdown", "plot_robustness",
@@ -42,7 +42,7 @@ _HW_KEYS = ("i_peak", "i_rms", "v_sat_frac")
 def realistic_scenarios(presets=None, *, T=8.0, t_start=4.0):
     """Scenarios ``"<preset>/<condition>"`` for :data:`REALISTIC_CONDITIONS` (every preset by default)."""
     presets = list(PRESETS) if presets is None else list(presets)
-    return [Scenario(f"{p}/{label}", p, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    return [Case(f"{p}/{label}", p, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
             for p in presets for label, u, n in REALISTIC_CONDITIONS]
 
 
@@ -141,7 +141,7 @@ def robustness(preset="proposed", *, T=4.0, t_start=2.0, condition="nominal"):
         :func:`hardware_metrics`.
     """
     label, u, n = next(c for c in REALISTIC_CONDITIONS if c[0] == condition)
-    base = Scenario(f"{preset}/{label}", preset, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    base = Case(f"{preset}/{label}", preset, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
     out = {}
     ms = run_hardware([base] * len(BITS), [{"bits": b} for b in BITS])
     out["bits"] = list(zip(BITS, ms))

@@ -74,9 +74,9 @@ def lyapunov_evidence(result, band=V_BAND):
         ``v_ratio`` (final over initial ``V_S``).
     """
     r = result.response
-    lam = result.scenario.gains.get("lam", DEFAULT_GAINS[result.scenario.controller]["lam"])
+    lam = result.case.gains.get("lam", DEFAULT_GAINS[result.case.controller]["lam"])
     S = signal(r, "qd_dot") - signal(r, "qdot") + lam * signal(r, "e")
-    H = inertia_matrix(signal(r, "q"), result.scenario.plant_params)
+    H = inertia_matrix(signal(r, "q"), result.case.plant_params)
     V = 0.5 * np.einsum("ni,nij,nj->n", S, H, S)
     outside = np.all(np.abs(S) > band, axis=1)[:-1]
     dV = np.diff(V)[outside]
@@ -232,7 +232,7 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
     def done(key, res):
         if key.startswith("table/"):
             for r in res["results"]:
-                note(f"{r.scenario.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg")
+                note(f"{r.case.name}: {r.metrics['status']}, RMS {r.metrics['rms_e_deg']:.4g} deg")
         else:
             note(f"{key} done")
 
@@ -247,7 +247,7 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
     files.append(str(out / "results.csv"))
     rows = []
     for r in table:
-        ctrl, cond = r.scenario.name.split("/")
+        ctrl, cond = r.case.name.split("/")
         rows.append({"controller": ctrl, "condition": cond, **r.metrics})
     files += save_figure(plot_comparison(rows, "rms_e_deg"), str(out / "compare_rms"))
     files += save_figure(plot_comparison(rows, "chatter_tv"), str(out / "compare_chatter"))
@@ -263,9 +263,9 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
         cap = got["capability"]["capability"]
         act = [r for k in got if k.startswith("actuator/") for r in got[k]]
         files += save_figure(plot_actuator_limits(act), str(out / "actuator_limits"))
-        act_rows = [{"controller": r.scenario.controller, "i_max": r.scenario.i_max, **r.metrics,
-                     "tracking": ("yes" if r.metrics["rms_e_deg"] < 0.1 * r.scenario.radius_deg else "poor"
-                                  if r.metrics["rms_e_deg"] < r.scenario.radius_deg else "lost")} for r in act]
+        act_rows = [{"controller": r.case.controller, "i_max": r.case.i_max, **r.metrics,
+                     "tracking": ("yes" if r.metrics["rms_e_deg"] < 0.1 * r.case.radius_deg else "poor"
+                                  if r.metrics["rms_e_deg"] < r.case.radius_deg else "lost")} for r in act]
 
     tuned_md, cmp = "", None
     if run_tuned:  # issue 11: every preset, hand-set vs tuned gains (equal budget), training and held-out sets
@@ -393,7 +393,7 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
     for ctrl, res in lam_results.items():
         s.append(f"\n## Lambda sweep ({ctrl}, starting on the surface: 5 deg error, velocity error -lambda e0, "
                  "nominal plant)\n\n")
-        s.append(_md_table([{"lambda": r.scenario.gains["lam"], **r.metrics} for r in res],
+        s.append(_md_table([{"lambda": r.case.gains["lam"], **r.metrics} for r in res],
                            ["lambda", "status", "unstable", "t_conv", "t_ideal", "final_e_deg"],
                            {"t_conv": "{:.4g}", "t_ideal": "{:.4g}", "final_e_deg": "{:.4g}"}))
     s.append("\nt_ideal = ln(10)/lambda: the ideal sliding motion e0 exp(-lambda t) from 5 deg into 0.5 deg. "
@@ -409,7 +409,7 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
             follow = (f"follows the ideal sliding time (within 25 %) up to lambda = {lim['lam_follow']:g} "
                       f"(holding the surface from 5 deg there needs Ia lambda^2 e0 = {lim['hold_torque_follow']:.3g} N m)")
         else:
-            follow = (f"does not follow the ideal sliding time at any lambda (lambda = {r0.scenario.gains['lam']:g}: "
+            follow = (f"does not follow the ideal sliding time at any lambda (lambda = {r0.case.gains['lam']:g}: "
                       f"{r0.metrics['t_conv']:.3g} s vs {r0.metrics['t_ideal']:.3g} s ideal)")
         fail = (f"first failure at lambda = {lim['lam_fail']:g} (lambda dt = {lim['lam_fail_dt']:.3g})"
                 if np.isfinite(lim["lam_fail"]) else "no failure in the sweep")

@@ -141,10 +141,10 @@ def run_tasks(tasks, jobs=1, *, done=None):
 
 
 def _light(results):
-    """Scenario results without their responses."""
-    from .scenario import ScenarioResult
+    """Case results without their responses."""
+    from .scenario import CaseResult
 
-    return [ScenarioResult(r.scenario, None, r.metrics) for r in results]
+    return [CaseResult(r.case, None, r.metrics) for r in results]
 
 
 # --- the tasks ----------------------------------------------------------------------------------

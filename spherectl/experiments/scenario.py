@@ -1,13 +1,18 @@
-"""Experiments as data: a :class:`Scenario` says everything needed to rerun one simulation.
+"""Experiments as data: a :class:`Case` says everything needed to rerun one simulation.
 
-Every parameter of every published number lives in a scenario (or in the
-controller presets it names), so results are reproducible from the scenario
-alone: ``run(Scenario(...))``.
+Every parameter of every published number lives in a case (or in the
+controller presets it names), so results are reproducible from the case
+alone: ``run(Case(...))``.
+
+Names: an experiment is a *case* (:class:`Case`, :class:`CaseResult`); a *scenario* is one row of a
+batch (:mod:`spherectl.sim.scenarios`); the tuner's sets of runs are :class:`spherectl.tuning.EvalSet`.
+The old names ``Scenario`` and ``ScenarioResult`` (and ``CaseResult.scenario``) still work, deprecated.
 """
 from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 
 import numpy as np
 
@@ -21,12 +26,12 @@ from ..signals import band_limited_white_noise, noise_power_for_fraction
 from ..signals.references import circle
 from ..sim.simulate import simulate
 
-__all__ = ["Scenario", "ScenarioResult", "run", "build_loop", "reference_torque", "scenario_metrics",
+__all__ = ["Case", "CaseResult", "run", "build_loop", "reference_torque", "scenario_metrics",
            "initial_plant_state", "torque_shares", "run_batched", "run_many"]
 
 
 @dataclasses.dataclass(frozen=True)
-class Scenario:
+class Case:
     """One closed-loop experiment.
 
     Parameters
@@ -167,12 +172,31 @@ def build_loop(scenario, *, disturbance=False, hardware=None):
 
 
 @dataclasses.dataclass
-class ScenarioResult:
-    """A scenario, its response and its metrics."""
+class CaseResult:
+    """A case, its response and its metrics."""
 
-    scenario: Scenario
+    case: Case
     response: object
     metrics: dict
+
+    @property
+    def scenario(self):
+        """Deprecated name of :attr:`case`."""
+        warnings.warn("CaseResult.scenario is deprecated: use CaseResult.case", DeprecationWarning, stacklevel=2)
+        return self.case
+
+
+#: Deprecated names of this module: ``{old: new}`` (a ``DeprecationWarning`` on use).
+DEPRECATED_NAMES = {"Scenario": "Case", "ScenarioResult": "CaseResult"}
+
+
+def __getattr__(name):
+    if name in DEPRECATED_NAMES:
+        new = DEPRECATED_NAMES[name]
+        warnings.warn(f"spherectl.experiments.{name} is deprecated: use {new} (an experiment is a Case; a "
+                      "'scenario' is one row of a batch, spherectl.sim)", DeprecationWarning, stacklevel=2)
+        return globals()[new]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def scenario_metrics(t, e, tau, t_start):
@@ -216,7 +240,7 @@ def initial_plant_state(scenario):
 def torque_shares(result):
     """RMS over ``t >= t_start`` of ``tau_eq``, of the ideal torque (true-plant inverse dynamics along the
     reference) and of their difference (N m, norm over axes); NaN without a ``tau_eq`` signal."""
-    s, r = result.scenario, result.response
+    s, r = result.case, result.response
     keys = ("rms_tau_eq", "rms_tau_ideal", "rms_tau_diff")
     if r is None or "tau_eq[0]" not in r.output_labels:
         return dict.fromkeys(keys, float("nan"))
@@ -255,7 +279,7 @@ def _failed(s, reason):
     met = {k: float("inf") for k in _METRIC_KEYS}
     met.update(dict.fromkeys(("rms_tau_eq", "rms_tau_ideal", "rms_tau_diff"), float("nan")))
     met["status"] = f"failed: {reason}".replace("\n", " ")[:200]
-    return ScenarioResult(s, None, met)
+    return CaseResult(s, None, met)
 
 
 def _finish(s, resp):
@@ -265,11 +289,11 @@ def _finish(s, resp):
         raise FloatingPointError("non-finite trajectory")
     met = scenario_metrics(resp.time, e, tau, s.t_start)
     met["status"] = "ok"
-    met.update(torque_shares(ScenarioResult(s, resp, met)))
-    return ScenarioResult(s, resp, met)
+    met.update(torque_shares(CaseResult(s, resp, met)))
+    return CaseResult(s, resp, met)
 
 
-#: Scenario fields that may differ inside one batch (the rest must be equal).
+#: Case fields that may differ inside one batch (the rest must be equal).
 _BATCH_FIELDS = ("name", "uncertainty", "noise_fraction", "seed", "gains", "initial_offset_deg", "i_max")
 
 
@@ -317,7 +341,7 @@ def run_batched(scenarios):
 
     Returns
     -------
-    list of ScenarioResult, in the order given
+    list of CaseResult, in the order given
 
     Raises
     ------

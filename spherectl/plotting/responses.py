@@ -33,12 +33,12 @@ def _figure(nrows, ncols, figsize):
 
 
 def scenario_title(scenario):
-    """A figure title saying what a :class:`~spherectl.experiments.Scenario` shows.
+    """A figure title saying what a :class:`~spherectl.experiments.Case` shows.
 
     Examples
     --------
-    >>> from spherectl.experiments import Scenario
-    >>> scenario_title(Scenario("fig2", "smc", uncertainty=0.3, noise_fraction=0.4))
+    >>> from spherectl.experiments import Case
+    >>> scenario_title(Case("fig2", "smc", uncertainty=0.3, noise_fraction=0.4))
     'sliding-mode control, sign switching: plant inertia +30 %, noise 40 % of the input power, 20 deg circle'
     """
     name = CONTROLLER_NAMES.get(scenario.controller, scenario.controller)

@@ -50,14 +50,14 @@ def plot_lambda_sweep(results, *, band_deg=0.5, title=None, max_points=DEFAULT_M
     """
     fig, (a, b) = _figure(2, (11, 4))
     if title is None and results:
-        sc0 = results[0].scenario
+        sc0 = results[0].case
         off = max(abs(v) for v in sc0.initial_offset_deg) if any(sc0.initial_offset_deg) else 0
         title = f"sliding-surface slope lambda: {sc0.controller}" + (f", {off:g} deg initial error" if off else "")
     if title:
         fig.suptitle(title)
     lams, tc = [], []
     for r in results:
-        lam = r.scenario.gains["lam"]
+        lam = r.case.gains["lam"]
         if r.response is not None:
             en = np.degrees(np.max(np.abs(signal(r.response, "e")), axis=1))
             a.semilogy(*minmax_decimate(r.response.time, np.maximum(en, 1e-8), max_points), lw=0.9,
@@ -111,7 +111,7 @@ def plot_actuator_limits(results, *, title="coil current limit vs tracking (torq
     fig, (ax,) = _figure(1, (6, 4))
     by = {}
     for r in results:
-        by.setdefault(r.scenario.controller, []).append((r.scenario.i_max, r.metrics["rms_e_deg"]))
+        by.setdefault(r.case.controller, []).append((r.case.i_max, r.metrics["rms_e_deg"]))
     for c, pts in by.items():
         pts.sort()
         x, y = np.array(pts).T

@@ -1,20 +1,28 @@
-"""Fair gain tuning: one tuner for every preset, training and held-out scenario sets, comparison.
+"""Fair gain tuning: one tuner for every preset, training and held-out evaluation sets (EvalSet), comparison.
 
 * :func:`tune` — differential evolution over documented per-preset bounds
   (:data:`PRESET_BOUNDS`), each generation x the training scenarios as one batch;
-* :func:`training_set`, :func:`heldout_sets` — the scenario sets;
+* :func:`training_set`, :func:`heldout_sets` — the evaluation sets (:class:`EvalSet`);
 * :class:`TrackingObjective` — the default objective (RMS error + weighted torque total variation);
 * :func:`tune_presets` / ``spherectl tune`` — equal budget for every preset, a gains file with provenance;
 * :func:`compare`, :func:`pareto_figure` — the report's comparison table and RMS-vs-TV Pareto figure.
 """
 from .compare import compare, comparison_markdown, heldout_verdicts, pareto_figure
 from .objective import DEFAULT_TV_WEIGHT, PENALTY, ITAEObjective, TrackingObjective
-from .scenarios import (ScenarioSet, build_loop, evaluate, evaluate_pooled, evaluate_sets, heldout_sets, training_set,
+from .scenarios import (EvalSet, build_loop, evaluate, evaluate_pooled, evaluate_sets, heldout_sets, training_set,
                         training_sets)
 from .space import PRESET_BOUNDS, Bound, search_space
 from .tune import TuneResult, minimise, population_plan, tune, tune_presets, write_gains
 
 __all__ = ["tune", "TuneResult", "minimise", "population_plan", "tune_presets", "write_gains",
-           "ScenarioSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets", "evaluate_pooled", "build_loop",
+           "EvalSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets", "evaluate_pooled", "build_loop",
            "TrackingObjective", "ITAEObjective", "DEFAULT_TV_WEIGHT", "PENALTY",
            "PRESET_BOUNDS", "Bound", "search_space", "compare", "comparison_markdown", "heldout_verdicts", "pareto_figure"]
+
+
+def __getattr__(name):
+    from . import scenarios as _scenarios
+
+    if name in _scenarios.DEPRECATED_NAMES:  # ScenarioSet: the deprecated name of EvalSet
+        return getattr(_scenarios, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

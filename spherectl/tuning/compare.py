@@ -47,8 +47,8 @@ def compare(gains=None, presets=None, *, train=None, heldout=None, objective=Non
     presets : sequence of str, optional
         Presets to compare (default: those in ``gains``).
     train, heldout
-        Training :class:`ScenarioSet` (or ``{name: ScenarioSet}``, pooled) and
-        ``{name: ScenarioSet}`` held-out sets (defaults :func:`training_sets`,
+        Training :class:`EvalSet` (or ``{name: EvalSet}``, pooled) and
+        ``{name: EvalSet}`` held-out sets (defaults :func:`training_sets`,
         :func:`heldout_sets`).
     objective : TrackingObjective, optional
     client : distributed.Client, optional

@@ -1,6 +1,6 @@
-"""Training and held-out scenario sets for tuning, and their batched evaluation.
+"""Training and held-out evaluation sets (EvalSet) for tuning, and their batched evaluation.
 
-A :class:`ScenarioSet` is a list of plant / noise variations of one loop
+A :class:`EvalSet` is a list of plant / noise variations of one loop
 structure (one reference, one horizon): scenario ``i`` runs the plant with
 ``params[i]`` and the noise seed ``seeds[i]``. Every candidate gain set of a
 preset is built with the preset constructor (so every gain passes its
@@ -30,6 +30,7 @@ Defaults (``dt = 1 ms``, the controllers' model is
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 
@@ -44,7 +45,7 @@ from ..sim.batch import take_scenarios
 from ..sim.stack import stack_loops
 from ..sim.studies import run_study
 
-__all__ = ["ScenarioSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets",
+__all__ = ["EvalSet", "training_set", "training_sets", "heldout_sets", "evaluate", "evaluate_sets",
            "evaluate_pooled", "pool_metrics", "as_sets", "TRAIN_OFFSET_DEG", "HELDOUT_OFFSET_DEG", "build_loop", "reference_block",
            "NOISE_FRACTION", "NOISE_SAMPLE_TIME"]
 
@@ -53,8 +54,10 @@ NOISE_SAMPLE_TIME = 0.01
 
 
 @dataclasses.dataclass(frozen=True)
-class ScenarioSet:
-    """Variations of one loop structure.
+class EvalSet:
+    """Variations of one loop structure: the runs a candidate gain set is evaluated on (a training or a held-out set).
+
+    (Formerly ``ScenarioSet``, a deprecated alias: a *scenario* is one row of a batch, :mod:`spherectl.sim`.)
 
     Parameters
     ----------
@@ -122,7 +125,7 @@ class ScenarioSet:
 
 
 def reference_block(spec, dt):
-    """The reference block of a :class:`ScenarioSet` reference spec."""
+    """The reference block of a :class:`EvalSet` reference spec."""
     from ..signals.references import circle, step
 
     if spec[0] == "circle":
@@ -154,7 +157,7 @@ def training_set(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True):
 
     ``rel``: inertia spread; ``seed``: seed of the inertia draws; ``noise``: with the 40 % noise.
     """
-    return ScenarioSet("train", ("circle", 20.0, 4.0), _inertia_draws(n, rel, seed),
+    return EvalSet("train", ("circle", 20.0, 4.0), _inertia_draws(n, rel, seed),
                        tuple(range(1000, 1000 + n)), _noise_power() if noise else None, T=T, t_start=t_start)
 
 
@@ -187,19 +190,19 @@ def training_sets(n=8, *, T=8.0, t_start=2.0, rel=0.3, seed=11, noise=True, n_of
         extra["train-realistic"] = dataclasses.replace(base, name="train-realistic", hardware=hw)
     if not n_offset:
         return {"train": base, **extra}
-    off = ScenarioSet("train-offset", base.reference, _inertia_draws(n_offset, rel, seed + 1000),
+    off = EvalSet("train-offset", base.reference, _inertia_draws(n_offset, rel, seed + 1000),
                       tuple(range(1100, 1100 + n_offset)), base.noise_power, T=T, t_start=t_start,
                       initial_offset_deg=TRAIN_OFFSET_DEG)
     return {"train": base, "train-offset": off, **extra}
 
 
 def as_sets(train):
-    """A :class:`ScenarioSet` or a ``{name: ScenarioSet}`` as a non-empty dict (``TypeError`` otherwise)."""
-    if isinstance(train, ScenarioSet):
+    """An :class:`EvalSet` or a ``{name: EvalSet}`` as a non-empty dict (``TypeError`` otherwise)."""
+    if isinstance(train, EvalSet):
         return {train.name: train}
-    if isinstance(train, dict) and train and all(isinstance(v, ScenarioSet) for v in train.values()):
+    if isinstance(train, dict) and train and all(isinstance(v, EvalSet) for v in train.values()):
         return dict(train)
-    raise TypeError("train must be a spherectl.tuning.ScenarioSet or a non-empty dict of them, got "
+    raise TypeError("train must be a spherectl.tuning.EvalSet or a non-empty dict of them, got "
                     f"{type(train).__name__}")
 
 
@@ -216,22 +219,22 @@ def evaluate_pooled(preset, candidates, sets, **kw):
 
 
 def heldout_sets(*, T=8.0):
-    """The held-out sets (see the module docstring), ``{name: ScenarioSet}``."""
+    """The held-out sets (see the module docstring), ``{name: EvalSet}``."""
     nom = MotorParams.default()
     power = _noise_power()
     outside = tuple(nom.scaled(Ia=f, Ip=f) for f in (0.5, 0.6, 1.4, 1.6))
     com = tuple(nom.replace(com_offset=c) for c in (5e-5, 1e-4))
     return {
-        "seeds": ScenarioSet("seeds", ("circle", 20.0, 4.0), _inertia_draws(8, 0.3, 22), tuple(range(2000, 2008)),
+        "seeds": EvalSet("seeds", ("circle", 20.0, 4.0), _inertia_draws(8, 0.3, 22), tuple(range(2000, 2008)),
                              power, T=T),
-        "inertia-outside": ScenarioSet("inertia-outside", ("circle", 20.0, 4.0), outside, tuple(range(3000, 3004)),
+        "inertia-outside": EvalSet("inertia-outside", ("circle", 20.0, 4.0), outside, tuple(range(3000, 3004)),
                                        power, T=T),
-        "com-gravity": ScenarioSet("com-gravity", ("circle", 20.0, 4.0), com, (4000, 4001), power, T=T),
-        "circle-30deg-3s": ScenarioSet("circle-30deg-3s", ("circle", 30.0, 3.0), _inertia_draws(4, 0.3, 33),
+        "com-gravity": EvalSet("com-gravity", ("circle", 20.0, 4.0), com, (4000, 4001), power, T=T),
+        "circle-30deg-3s": EvalSet("circle-30deg-3s", ("circle", 30.0, 3.0), _inertia_draws(4, 0.3, 33),
                                        tuple(range(5000, 5004)), power, T=T),
-        "step": ScenarioSet("step", ("step", 15.0, 1.0, 0.5), _inertia_draws(4, 0.3, 44), tuple(range(6000, 6004)),
+        "step": EvalSet("step", ("step", 15.0, 1.0, 0.5), _inertia_draws(4, 0.3, 44), tuple(range(6000, 6004)),
                             power, T=T),
-        "offset": ScenarioSet("offset", ("circle", 20.0, 4.0), _inertia_draws(4, 0.3, 55), tuple(range(7000, 7004)),
+        "offset": EvalSet("offset", ("circle", 20.0, 4.0), _inertia_draws(4, 0.3, 55), tuple(range(7000, 7004)),
                               power, T=T, initial_offset_deg=HELDOUT_OFFSET_DEG),
     }
 
@@ -277,7 +280,7 @@ def evaluate(preset, candidates, sset, *, client=None, chunk_size=None, hf=False
     preset : str
     candidates : sequence of dict
         Gain overrides, one dict per candidate.
-    sset : ScenarioSet
+    sset : EvalSet
     client : distributed.Client, optional
         Split the batch into chunks run as Dask tasks (same numbers as locally).
     chunk_size : int, optional
@@ -313,7 +316,7 @@ def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=
     preset : str
     candidates : sequence of dict
     sets : dict
-        ``{name: ScenarioSet}``.
+        ``{name: EvalSet}``.
     client, chunk_size, hf
         As for :func:`evaluate`.
 
@@ -335,12 +338,12 @@ def evaluate_sets(preset, candidates, sets, *, client=None, chunk_size=None, hf=
     if not candidates:
         raise ValueError("candidates must hold at least one gain dict")
     if not hasattr(sets, "items"):
-        raise TypeError(f"sets must be a dict {{name: ScenarioSet}}, got {type(sets).__name__}")
+        raise TypeError(f"sets must be a dict {{name: EvalSet}}, got {type(sets).__name__}")
     sets = dict(sets)
     groups = {}
     for name, sset in sets.items():
-        if not isinstance(sset, ScenarioSet):
-            raise TypeError(f"sets[{name!r}] must be a ScenarioSet, got {type(sset).__name__}")
+        if not isinstance(sset, EvalSet):
+            raise TypeError(f"sets[{name!r}] must be an EvalSet, got {type(sset).__name__}")
         groups.setdefault(_merge_key(sset), []).append(name)
     out = {}
     for names in groups.values():
@@ -391,3 +394,16 @@ def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
         out[name] = {k: v[:, start:stop] for k, v in full.items()}
         start = stop
     return out
+
+
+#: Deprecated names of this module: ``{old: new}`` (a ``DeprecationWarning`` on use).
+DEPRECATED_NAMES = {"ScenarioSet": "EvalSet"}
+
+
+def __getattr__(name):
+    if name in DEPRECATED_NAMES:
+        new = DEPRECATED_NAMES[name]
+        warnings.warn(f"spherectl.tuning.{name} is deprecated: use {new} (a 'scenario' is one row of a batch, "
+                      "spherectl.sim)", DeprecationWarning, stacklevel=2)
+        return globals()[new]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

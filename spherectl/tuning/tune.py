@@ -128,7 +128,7 @@ class TuneResult:
         One row per evaluated candidate: ``generation``, ``candidate``, every
         searched gain, ``objective``, ``rms_deg``, ``tv``, ``n_failed``.
     train : dict
-        ``{name: ScenarioSet}``: the scenarios the gains were tuned on.
+        ``{name: EvalSet}``: the scenarios the gains were tuned on.
     space : dict
         ``{gain: Bound}`` searched.
     budget, seed : int
@@ -262,7 +262,7 @@ def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None
     ----------
     preset : str
         A preset of :func:`spherectl.controller`.
-    train : ScenarioSet or dict of ScenarioSet, optional
+    train : EvalSet or dict of EvalSet, optional
         Training scenarios, pooled (default :func:`~spherectl.tuning.training_sets`:
         8 scenarios of 8 s of the 20 deg / 4 s circle, inertias within +-30 %,
         40 % noise with different seeds, and 4 more that start 10 deg off the

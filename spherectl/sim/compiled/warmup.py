@@ -22,9 +22,9 @@ __all__ = ["warmup", "warmup_structures", "add_warmup_command"]
 
 
 def warmup_structures(presets=None):
-    """The scenarios whose loop structures :func:`warmup` builds: ``(label, Scenario, disturbance)``."""
+    """The scenarios whose loop structures :func:`warmup` builds: ``(label, Case, disturbance)``."""
     from ...controllers.presets import PRESETS
-    from ...experiments.scenario import Scenario
+    from ...experiments.scenario import Case
 
     names = PRESETS if presets is None else tuple(presets)
     unknown = [p for p in names if p not in PRESETS]
@@ -35,7 +35,7 @@ def warmup_structures(presets=None):
         for actuator in ("ideal", "coils"):
             for noisy in (False, True):
                 out.append((f"{name} ({actuator}{', noise' if noisy else ''})",
-                            Scenario(name, controller=name, actuator=actuator, T=0.01, t_start=0.0), noisy))
+                            Case(name, controller=name, actuator=actuator, T=0.01, t_start=0.0), noisy))
     return out
 
 

@@ -32,7 +32,7 @@ from .tuning import tune, TuneResult
 from ._version import __version__
 
 __all__ = [
-    "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
+    "__version__", "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
     "sim", "references",
     "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "check_loop", "simulate",
     "run_batch", "run_study", "monte_carlo", "sweep", "Table", "set_backend", "stack_loops", "tuning", "tune",

@@ -17,6 +17,8 @@ Examples
 """
 from __future__ import annotations
 
+from typing import Any
+
 import contextlib
 import os
 
@@ -24,7 +26,7 @@ __all__ = ["BACKENDS", "set_backend", "get_backend", "backend", "numba_available
 
 BACKENDS = ("auto", "numpy", "numba")
 
-_state = {"backend": "auto", "numba": None, "kernel": None}
+_state: dict[str, Any] = {"backend": "auto", "numba": None, "kernel": None}
 
 
 def _check(name):
@@ -45,7 +47,7 @@ def numba_available():
     return _state["numba"]
 
 
-def set_backend(name):
+def set_backend(name: str) -> str:
     """Select the backend of every compiled path: ``"auto"``, ``"numpy"`` or ``"numba"``; returns the previous one."""
     _check(name)
     if name == "numba" and not numba_available():

@@ -6,6 +6,11 @@ not as NaN deep inside a kernel.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from typing import Any
+
 import functools
 import numbers
 
@@ -51,7 +56,8 @@ def _has_bool_or_complex(value):
     return False
 
 
-def as_float_array(value, name, *, shape_tail=None, allow_nonfinite=False):
+def as_float_array(value: Any, name: str, *, shape_tail: tuple[int, ...] | None = None,
+                   allow_nonfinite: bool = False) -> np.ndarray:
     """Return ``value`` as a float ndarray, checking type, trailing shape and finiteness.
 
     Parameters
@@ -94,7 +100,7 @@ def as_float_array(value, name, *, shape_tail=None, allow_nonfinite=False):
     return arr
 
 
-def as_vec3(value, name, *, positive=False, nonnegative=False):
+def as_vec3(value: Any, name: str, *, positive: bool = False, nonnegative: bool = False) -> np.ndarray:
     """Broadcast a scalar or length-3 value to a float array of shape ``(3,)``.
 
     Per-axis gains are stored this way so they broadcast against ``(..., 3)``
@@ -112,7 +118,7 @@ def as_vec3(value, name, *, positive=False, nonnegative=False):
     return arr.copy()
 
 
-def check_finite_scalar(value, name):
+def check_finite_scalar(value: Any, name: str) -> float:
     """Return ``value`` as a Python float, refusing non-numbers and NaN/inf."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
@@ -125,7 +131,7 @@ def check_finite_scalar(value, name):
     return v
 
 
-def check_positive(value, name):
+def check_positive(value: Any, name: str) -> float:
     """Return ``value`` as a float, requiring ``value > 0``."""
     v = check_finite_scalar(value, name)
     if v <= 0:
@@ -133,7 +139,7 @@ def check_positive(value, name):
     return v
 
 
-def check_nonnegative(value, name):
+def check_nonnegative(value: Any, name: str) -> float:
     """Return ``value`` as a float, requiring ``value >= 0``."""
     v = check_finite_scalar(value, name)
     if v < 0:
@@ -141,7 +147,7 @@ def check_nonnegative(value, name):
     return v
 
 
-def check_dt(dt, name="dt"):
+def check_dt(dt: Any, name: str = "dt") -> float:
     """Return a sample time as a float: ``0`` (continuous time) or a positive finite number of seconds.
 
     The one ``dt`` check of every block constructor (:func:`spherectl.blocks.make_block`,

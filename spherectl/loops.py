@@ -8,6 +8,11 @@ rebuilds a loop with one block exchanged.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Sequence
+
 import control
 import numpy as np
 
@@ -116,7 +121,7 @@ def _check_single_drivers(loop):
                          "with controllers.torque_sum)")
 
 
-def check_loop(loop, *, linearize=False, inputs=False):
+def check_loop(loop: control.InputOutputSystem, *, linearize: bool = False, inputs: bool = False) -> control.InputOutputSystem:
     """Check a closed loop before it is simulated or linearised; return it unchanged.
 
     :func:`closed_loop` and :func:`replace_block` run it on what they build,
@@ -213,8 +218,11 @@ def _check_dt(blocks, dt):
     return concrete.pop() if concrete else 0.0
 
 
-def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None, dt=None, name="loop",
-                sensor=None, estimator=None, delay=None, drive=None):
+def closed_loop(plant: control.InputOutputSystem, reference: control.InputOutputSystem, controller: Controller | Sequence[control.InputOutputSystem], *,
+                disturbance: control.InputOutputSystem | None = None, actuator: control.InputOutputSystem | Sequence[control.InputOutputSystem] | None = None,
+                dt: float | None = None, name: str = "loop", sensor: control.InputOutputSystem | None = None,
+                estimator: control.InputOutputSystem | None = None, delay: control.InputOutputSystem | None = None,
+                drive: control.InputOutputSystem | None = None) -> control.InterconnectedSystem:
     """Interconnect reference, controller, actuator, plant (and disturbance) into one system.
 
     Parameters
@@ -439,7 +447,7 @@ def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None
     return blocks
 
 
-def replace_block(loop, new_block, name=None):
+def replace_block(loop: control.InterconnectedSystem, new_block: control.InputOutputSystem, name: str | None = None) -> control.InterconnectedSystem:
     """Rebuild ``loop`` with block ``name`` (default ``new_block.name``) replaced.
 
     Every other block is reused unchanged; signals keep their names.

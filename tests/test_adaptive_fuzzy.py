@@ -4,7 +4,7 @@ import pytest
 
 import spherectl as sc
 from spherectl.analysis import rms, signal
-from spherectl.controllers import (adaptive_fuzzy_equivalent, fuzzy_equivalent, fuzzy_scaling,
+from spherectl.controllers import (adaptive_fuzzy_equivalent, fuzzy_scaling,
                                    reference_torque_bound, rule_strengths)
 from spherectl.controllers.adaptive_fuzzy import table_consequents, triangle_params
 from spherectl.fuzzy import load_table1, paper_fis

@@ -6,7 +6,7 @@ import pytest
 import scipy.linalg
 
 import spherectl as sc
-from spherectl.hardware import (CoilDriveKernel, coil_drive, kalman_gain, quantize, sensor, transport_delay,
+from spherectl.hardware import (CoilDriveKernel, coil_drive, sensor, transport_delay,
                                 velocity_estimator)
 from spherectl.motor.torque_model import ActuatorLayout, torque_matrix
 from spherectl.signals.noise import standard_normal

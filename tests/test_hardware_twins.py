@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import spherectl as sc
-from spherectl.hardware import (CoilDriveKernel, coil_drive, realistic, sensor, transport_delay,
+from spherectl.hardware import (coil_drive, realistic, sensor, transport_delay,
                                 velocity_estimator)
 
 numba = pytest.importorskip("numba")

@@ -6,7 +6,6 @@ independent relations: inverse dynamics undoes forward dynamics, kinetic energy
 equals 1/2 qdot^T H qdot, a saturation clips, a lookup table returns its own nodes.
 """
 import numpy as np
-import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 

@@ -113,3 +113,20 @@ def test_the_three_scenarios_have_distinct_names_and_the_old_ones_warn():
     # the batch meaning keeps "scenario" (sim.scenarios), and none of the three names are shared any more
     assert {"Case", "CaseResult"} <= set(experiments.__all__) and "EvalSet" in tuning.__all__
     assert not {"Scenario", "ScenarioResult"} & set(experiments.__all__) and "ScenarioSet" not in tuning.__all__
+
+
+def test_public_functions_are_fully_annotated():
+    # every function spherectl exports (the package face): each parameter and the return value annotated
+    import inspect
+
+    missing = []
+    for name in sc.__all__:
+        obj = getattr(sc, name)
+        if not inspect.isfunction(obj):
+            continue
+        sig = inspect.signature(inspect.unwrap(obj))
+        missing += [f"{name}({p})" for p, v in sig.parameters.items() if v.annotation is inspect.Parameter.empty]
+        if sig.return_annotation is inspect.Signature.empty:
+            missing.append(f"{name} -> ?")
+    assert not missing, f"unannotated: {missing}"
+    assert sum(inspect.isfunction(getattr(sc, n)) for n in sc.__all__) >= 30

@@ -21,7 +21,7 @@ def _lagrangian_model():
     T = sp.Rational(1, 2) * (Ia * (w[0] ** 2 + w[1] ** 2) + Ip * w[2] ** 2)
     V = mgl * sp.cos(a) * sp.cos(b)
     qdd_s = sp.symbols("add bdd gdd")
-    t = sp.Symbol("t")
+    t = sp.Symbol("t")  # noqa: F841  (the time symbol of the derivation, for reading)
     # d/dt dL/dqdot via the chain rule
     L = T - V
     eqs = []

@@ -21,6 +21,13 @@ supplies the torque the task needs without saturating.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from typing import Any
+    
+    from ..motor.params import MotorParams
+
 import dataclasses
 import functools
 import numbers
@@ -372,7 +379,7 @@ def _resolve_gains(name, gains):
     return {**DEFAULT_GAINS[name], **gains}
 
 
-def controller(name, nominal_params=None, *, dt=0, **gains):
+def controller(name: str, nominal_params: MotorParams | None = None, *, dt: float = 0, **gains: Any) -> Controller:
     """Build a named controller preset.
 
     Parameters

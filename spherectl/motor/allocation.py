@@ -36,6 +36,11 @@ Rank loss of ``K(q)`` is reported in :attr:`AllocationResult.rank` and, from
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from .torque_model import ActuatorLayout
+
 import dataclasses
 import warnings
 
@@ -306,8 +311,9 @@ def allocate_for_matrix(K, T, *, i_max=None, method=None, rcond=RCOND, feas_tol=
                             rank=rank, condition=cond, method=method)
 
 
-def allocate_currents(q, torque, *, layout=None, frame="stator", i_max=None, method=None, rcond=RCOND,
-                      feas_tol=1e-9, warn=True):
+def allocate_currents(q: np.typing.ArrayLike, torque: np.typing.ArrayLike, *, layout: ActuatorLayout | None = None, frame: str = "stator",
+                      i_max: float | np.typing.ArrayLike | None = None, method: str | None = None, rcond: float = RCOND,
+                      feas_tol: float = 1e-9, warn: bool = True) -> AllocationResult:
     """Coil currents producing a requested torque at orientation(s) ``q``.
 
     Parameters
@@ -370,7 +376,7 @@ def allocate_currents(q, torque, *, layout=None, frame="stator", i_max=None, met
     return dataclasses.replace(res, tau=tau)
 
 
-def condition_number(q, layout=None):
+def condition_number(q: np.typing.ArrayLike, layout: ActuatorLayout | None = None) -> np.ndarray:
     """2-norm condition number ``s_max / s_min`` of ``K(q)``, shape ``q.shape[:-1]``.
 
     ``inf`` where ``K(q)`` is exactly singular (never NaN). Large values mean

@@ -21,6 +21,11 @@ orientation.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from .torque_model import ActuatorLayout
+
 import dataclasses
 import math
 
@@ -74,7 +79,7 @@ def zonotope_inradius(K, i_max=DEFAULT_I_MAX):
     return out.reshape(batch)
 
 
-def capability_radius(q, layout=None, i_max=DEFAULT_I_MAX):
+def capability_radius(q: np.typing.ArrayLike, layout: ActuatorLayout | None = None, i_max: float = DEFAULT_I_MAX) -> np.ndarray:
     """Torque capability (N m) at orientation(s) ``q``: ``zonotope_inradius(K(q), i_max)``.
 
     Every stator-frame torque with ``|T| <=`` this value can be produced with
@@ -151,8 +156,9 @@ class CapabilityMap:
         return float(self.tilt[last - 1]) if last > 0 else 0.0
 
 
-def torque_capability(layout=None, *, i_max=DEFAULT_I_MAX, tilt_max=math.radians(60.0), n_tilt=13,
-                      n_azimuth=36, spins=9):
+def torque_capability(layout: ActuatorLayout | None = None, *, i_max: float = DEFAULT_I_MAX,
+                      tilt_max: float = math.radians(60.0), n_tilt: int = 13, n_azimuth: int = 36,
+                      spins: int = 9) -> CapabilityMap:
     """Capability radius and condition number of ``K(q)`` over the workspace.
 
     Parameters

@@ -15,6 +15,11 @@ checks and are what blocks and simulators call in their hot loops.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from .params import MotorParams
+
 import numpy as np
 
 from .._validation import as_float_array, check_nonnegative, finite_output
@@ -105,7 +110,7 @@ def _inertia(q, c):
 # ---------------------------------------------------------------- public API
 
 @finite_output
-def inertia_matrix(q, params):
+def inertia_matrix(q: np.typing.ArrayLike, params: MotorParams) -> np.ndarray:
     """Inertia matrix ``H(q)`` (symmetric, positive definite off the singularity), ``(..., 3, 3)``.
 
     ``H = [[Ia cb^2 + Ip sb^2, 0, Ip sb], [0, Ia, 0], [Ip sb, 0, Ip]]``.
@@ -186,7 +191,7 @@ def bias_torque(q, qdot, params):
 
 
 @finite_output
-def forward_dynamics(q, qdot, tau, params, *, tol=SINGULAR_COS):
+def forward_dynamics(q: np.typing.ArrayLike, qdot: np.typing.ArrayLike, tau: np.typing.ArrayLike, params: MotorParams, *, tol: float = SINGULAR_COS) -> np.ndarray:
     """Angular accelerations ``qdd = H^-1 (tau - N)`` (closed-form inverse of ``H``).
 
     Raises
@@ -208,7 +213,7 @@ def forward_dynamics(q, qdot, tau, params, *, tol=SINGULAR_COS):
 
 
 @finite_output
-def inverse_dynamics(q, qdot, qddot, params):
+def inverse_dynamics(q: np.typing.ArrayLike, qdot: np.typing.ArrayLike, qddot: np.typing.ArrayLike, params: MotorParams) -> np.ndarray:
     """Generalised torque ``tau = H qdd + N`` that produces ``qddot``."""
     q, qd = _qv(q, qdot)
     qdd = as_float_array(qddot, "qddot", shape_tail=(3,))
@@ -216,7 +221,7 @@ def inverse_dynamics(q, qdot, qddot, params):
 
 
 @finite_output
-def kinetic_energy(q, qdot, params):
+def kinetic_energy(q: np.typing.ArrayLike, qdot: np.typing.ArrayLike, params: MotorParams) -> np.ndarray | float:
     """Kinetic energy ``T = 1/2 w_b^T I w_b = 1/2 Ia (ad^2 cb^2 + bd^2) + 1/2 Ip (ad sb + gd)^2``."""
     q, qd = _qv(q, qdot)
     Ia, Ip = coefficients(params)[:2]
@@ -233,7 +238,7 @@ def potential_energy(q, params):
 
 
 @finite_output
-def angular_momentum(q, qdot, params):
+def angular_momentum(q: np.typing.ArrayLike, qdot: np.typing.ArrayLike, params: MotorParams) -> np.ndarray:
     """Angular momentum about the centre in the stator frame, ``L_s = R(q) diag(Ia, Ia, Ip) w_b``."""
     q, qd = _qv(q, qdot)
     Ia, Ip = coefficients(params)[:2]

@@ -9,6 +9,8 @@ Every function takes arrays with any leading batch shape, ``q.shape == (..., 3)`
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .._validation import SingularOrientationError, as_float_array, check_nonnegative, finite_output
@@ -35,7 +37,7 @@ __all__ = [
 SINGULAR_COS = 1e-6
 
 
-def _q(q, name="q"):
+def _q(q: Any, name: str = "q") -> np.ndarray:
     return as_float_array(q, name, shape_tail=(3,))
 
 
@@ -73,7 +75,7 @@ def _rz(g):
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 
 
-def rotation_matrix(q):
+def rotation_matrix(q: np.typing.ArrayLike) -> np.ndarray:
     """Rotation matrix ``R(q) = Rx(alpha) Ry(beta) Rz(gamma)``, shape ``(..., 3, 3)``.
 
     Examples
@@ -87,7 +89,7 @@ def rotation_matrix(q):
     return _rx(q[..., 0]) @ _ry(q[..., 1]) @ _rz(q[..., 2])
 
 
-def euler_from_matrix(R, *, tol=SINGULAR_COS):
+def euler_from_matrix(R: np.typing.ArrayLike, *, tol: float = SINGULAR_COS) -> np.ndarray:
     """Inverse of :func:`rotation_matrix`: Euler angles with ``beta`` in ``[-pi/2, pi/2]``.
 
     ``R[0, 2] = sin(beta)``, ``R[1, 2] = -sin(alpha) cos(beta)``,
@@ -171,7 +173,7 @@ def stator_rates(q, qdot):
 
 
 @finite_output
-def generalized_from_stator_torque(q, T_stator):
+def generalized_from_stator_torque(q: np.typing.ArrayLike, T_stator: np.typing.ArrayLike) -> np.ndarray:
     """Generalised Euler torque from a physical torque in the stator frame: ``tau = E_s^T T_s``.
 
     Virtual work: ``T_s . w_s = T_s . E_s qdot = (E_s^T T_s) . qdot``.
@@ -180,13 +182,13 @@ def generalized_from_stator_torque(q, T_stator):
 
 
 @finite_output
-def generalized_from_body_torque(q, T_rotor):
+def generalized_from_body_torque(q: np.typing.ArrayLike, T_rotor: np.typing.ArrayLike) -> np.ndarray:
     """Generalised Euler torque from a physical torque in the rotor frame: ``tau = E_b^T T_b``."""
     return _matTvec(E_body(q), as_float_array(T_rotor, "T_rotor", shape_tail=(3,)))
 
 
 @finite_output
-def stator_from_generalized_torque(q, tau, *, tol=SINGULAR_COS):
+def stator_from_generalized_torque(q: np.typing.ArrayLike, tau: np.typing.ArrayLike, *, tol: float = SINGULAR_COS) -> np.ndarray:
     """Physical stator-frame torque producing generalised torque ``tau``: ``T_s = E_s^-T tau``.
 
     Raises :class:`SingularOrientationError` near ``beta = +-pi/2``
@@ -199,7 +201,7 @@ def stator_from_generalized_torque(q, tau, *, tol=SINGULAR_COS):
     return np.linalg.solve(np.swapaxes(Es, -1, -2), tau[..., None])[..., 0]
 
 
-def shaft_direction(q):
+def shaft_direction(q: np.typing.ArrayLike) -> np.ndarray:
     """Unit vector of the shaft (rotor body z) in the stator frame: ``R(q) e_z``.
 
     ``= (sb, -sa cb, ca cb)``; independent of the spin ``gamma``.
@@ -210,7 +212,7 @@ def shaft_direction(q):
     return np.stack([sb, -sa * cb, ca * cb], -1)
 
 
-def euler_from_pointing(direction, spin=0.0, *, tol=SINGULAR_COS):
+def euler_from_pointing(direction: np.typing.ArrayLike, spin: float | np.typing.ArrayLike = 0.0, *, tol: float = SINGULAR_COS) -> np.ndarray:
     """Euler angles whose shaft points along ``direction``, with spin angle ``gamma = spin``.
 
     Inverts :func:`shaft_direction`: ``beta = asin(d_x)``,

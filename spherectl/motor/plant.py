@@ -1,6 +1,11 @@
 """The spherical-motor plant as a python-control ``NonlinearIOSystem``."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from ..blocks import KernelSystem
+
 import dataclasses
 import math
 from typing import Any
@@ -11,7 +16,7 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
                            check_flag, check_health_limits)
-from ..blocks import Kernel, make_block, signal_names
+from ..blocks import Kernel, make_block
 from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS
@@ -218,8 +223,9 @@ def check_substeps(value, name="substeps"):
     return int(value)
 
 
-def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None, qdot_max=QDOT_MAX,
-                    cos_margin=COS_MARGIN):
+def spherical_motor(params: MotorParams | ParamBatch | None = None, *, name: str = "motor", disturbance: bool = False,
+                    dt: float = 0, substeps: int | None = None, qdot_max: float = QDOT_MAX,
+                    cos_margin: float = COS_MARGIN) -> KernelSystem:
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
 
     States ``alpha, beta, gamma, alpha_dot, beta_dot, gamma_dot``; inputs
@@ -283,7 +289,8 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
     return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)
 
 
-def linearize_plant(plant, q0, qdot0=(0.0, 0.0, 0.0), tau0=None, *, name=None):
+def linearize_plant(plant: KernelSystem, q0: np.typing.ArrayLike, qdot0: np.typing.ArrayLike = (0.0, 0.0, 0.0), tau0: np.typing.ArrayLike | None = None, *,
+                    name: str | None = None) -> control.StateSpace:
     """Linearise the plant about an orientation and rate, keeping signal names.
 
     By default ``tau0`` is the torque that holds the operating point

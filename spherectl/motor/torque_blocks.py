@@ -20,6 +20,12 @@ named, either block can be swapped (e.g. an ideal actuator that passes
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from ..blocks import KernelSystem
+    from .torque_model import ActuatorLayout
+
 import dataclasses
 from typing import Any
 
@@ -93,7 +99,7 @@ class AllocatorKernel(Kernel):
         return allocation_core(K, T, self.i_max, self.method, self.rcond)[2]
 
 
-def torque_model_block(layout=None, *, dt=0, name="torque_model"):
+def torque_model_block(layout: ActuatorLayout | None = None, *, dt: float = 0, name: str = "torque_model") -> KernelSystem:
     """Orientation-varying torque model as a python-control ``NonlinearIOSystem``.
 
     Inputs ``i[0..C-1]`` (coil currents, A) then ``q[0..2]`` (rad); output
@@ -123,7 +129,9 @@ def torque_model_block(layout=None, *, dt=0, name="torque_model"):
     return make_block(TorqueModelKernel(lay), inputs=inputs, outputs=signal_names("tau"), name=name, dt=dt)
 
 
-def current_allocator(layout=None, i_max=None, *, method=None, dt=0, name="allocator", rcond=RCOND):
+def current_allocator(layout: ActuatorLayout | None = None, i_max: float | None = None, *,
+                      method: str | None = None, dt: float = 0, name: str = "allocator",
+                      rcond: float = RCOND) -> KernelSystem:
     """Current allocator as a python-control ``NonlinearIOSystem``.
 
     Inputs ``tau_cmd[0..2]`` (generalised torque, N m) then ``q[0..2]``;
@@ -167,7 +175,9 @@ def current_allocator(layout=None, i_max=None, *, method=None, dt=0, name="alloc
                       outputs=signal_names("i", lay.n_coils), name=name, dt=dt)
 
 
-def actuator_chain(layout=None, i_max=None, dt=0, *, method=None, names=("allocator", "torque_model")):
+def actuator_chain(layout: ActuatorLayout | None = None, i_max: float | None = None, dt: float = 0, *,
+                   method: str | None = None,
+                   names: tuple[str, str] = ("allocator", "torque_model")) -> tuple[KernelSystem, KernelSystem]:
     """The allocator and the torque model, ready for ``control.interconnect``.
 
     ``tau_cmd`` -> allocator -> ``i`` -> torque model -> ``tau``; both read ``q``.

@@ -274,7 +274,7 @@ def _k_from_rotation(layout, R):
     return np.stack([(w * cx).sum(-2), (w * cy).sum(-2), (w * cz).sum(-2)], -2)
 
 
-def torque_matrix(q, layout=None):
+def torque_matrix(q: np.typing.ArrayLike, layout: ActuatorLayout | None = None) -> np.ndarray:
     """Torque matrix ``K(q)`` (stator frame): ``T_stator = K(q) u``, shape ``(..., 3, C)``.
 
     Column ``j`` is ``sum_i sigma_i f(phi_ij) (r_i(q) x s_j) / |r_i(q) x s_j|``

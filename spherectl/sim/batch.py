@@ -20,6 +20,14 @@ NaN) and the other rows continue unchanged. The stepping is the one engine of
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Mapping
+    from typing import Any
+    
+    import control
+
 import dataclasses
 import sys
 
@@ -97,12 +105,12 @@ class BatchResult:
     reason: np.ndarray
     t_fail: np.ndarray
     metrics: dict
-    outputs: np.ndarray = None
-    states: np.ndarray = None
-    output_labels: list = None
-    state_labels: list = None
-    fail_block: np.ndarray = None
-    fail_signal: np.ndarray = None
+    outputs: np.ndarray | None = None
+    states: np.ndarray | None = None
+    output_labels: list | None = None
+    state_labels: list | None = None
+    fail_block: np.ndarray | None = None
+    fail_signal: np.ndarray | None = None
 
     @property
     def n(self):
@@ -162,8 +170,11 @@ def progress_bar(progress, total, desc):
 _progress = progress_bar  # private alias kept for sim/studies.py (owned elsewhere)
 
 
-def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_start=None, cutoff=DEFAULT_CHATTER_CUTOFF, hf=True,
-              qdot_max=None, cos_margin=None, precompute=True, progress=None, compiled="auto", method=None):
+def run_batch(loop: control.InterconnectedSystem, T: float | np.typing.ArrayLike, scenarios: Mapping[str, Any] | None = None, *,
+              n: int | None = None, keep: bool = False, metrics: bool = True, t_start: float | None = None,
+              cutoff: float = DEFAULT_CHATTER_CUTOFF, hf: bool = True, qdot_max: float | None = None,
+              cos_margin: float | None = None, precompute: bool = True, progress: bool | None = None,
+              compiled: str | bool = "auto", method: str | None = None) -> BatchResult:
     """Simulate ``N`` scenarios of a sampled loop at once.
 
     Parameters
@@ -268,7 +279,7 @@ def run_batch(loop, T, scenarios=None, *, n=None, keep=False, metrics=True, t_st
             bar.close()
     failed = res.code > 0
     with np.errstate(all="ignore"):
-        met = acc.result() if metrics else {}
+        met = acc.result() if acc is not None else {}
     for v in met.values():
         v[failed] = np.nan
     outputs = fl.outputs_from_columns(res.recorded[:, :, :m0]) if keep else None

@@ -8,6 +8,12 @@ otherwise; continuous loops integrate the fused right-hand side with
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Mapping
+    from typing import Any
+
 import os
 import warnings
 
@@ -219,9 +225,12 @@ def _first_nonfinite(loop, t, Y, X):
 
 # ---------------------------------------------------------------- simulate
 
-def simulate(loop, T, x0=None, *, X0=None, U=None, params=None, method="auto", output_dt=None, rtol=1e-7,
-             atol=1e-9, solver="RK45", max_step=None, on_fail="raise", qdot_max=None, cos_margin=None,
-             max_evals=None):
+def simulate(loop: control.InputOutputSystem, T: float | np.typing.ArrayLike, x0: np.typing.ArrayLike | Mapping[str, np.typing.ArrayLike] | None = None, *,
+             X0: np.typing.ArrayLike | Mapping[str, np.typing.ArrayLike] | None = None, U: np.typing.ArrayLike | None = None,
+             params: Mapping[str, Any] | None = None, method: str = "auto", output_dt: float | None = None,
+             rtol: float = 1e-7, atol: float = 1e-9, solver: str = "RK45", max_step: float | None = None,
+             on_fail: str = "raise", qdot_max: float | None = None, cos_margin: float | None = None,
+             max_evals: int | None = None) -> SimulationResult:
     """Simulate a closed loop and return python-control's ``TimeResponseData``.
 
     Parameters

@@ -25,6 +25,14 @@ axis is refused instead of giving a silently wrong batch.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Sequence
+    from typing import Any
+    
+    import control
+
 import dataclasses
 import numbers
 import types
@@ -107,7 +115,7 @@ def _same(a, b, depth=0):
     return eq is True or (isinstance(eq, (bool, np.bool_)) and bool(eq))
 
 
-def stack_loops(loops):
+def stack_loops(loops: Sequence[control.InterconnectedSystem]) -> tuple[control.InterconnectedSystem, dict[str, Any]]:
     """``(loop, scenarios)`` for :func:`spherectl.run_batch` from structurally identical loops.
 
     Parameters

@@ -23,6 +23,14 @@ usual studies.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Mapping, Sequence
+    from typing import Any
+    
+    import control
+
 import csv
 import hashlib
 import os
@@ -311,8 +319,10 @@ def _load_chunk(path, fp, loop_fp, rows):
     return cols, None
 
 
-def run_study(loop, T, scenarios=None, *, n=None, chunk_size=256, client=None, scheduler=None, out_dir=None,
-              progress=None, columns=None, **batch_kw):
+def run_study(loop: control.InterconnectedSystem, T: float | np.typing.ArrayLike, scenarios: Mapping[str, Any] | None = None, *,
+              n: int | None = None, chunk_size: int = 256, client: Any = None, scheduler: str | None = None,
+              out_dir: str | os.PathLike[str] | None = None, progress: bool | None = None,
+              columns: Mapping[str, Any] | None = None, **batch_kw: Any) -> Table:
     """Run a scenario set in chunks and return one table row per scenario.
 
     Parameters
@@ -462,8 +472,10 @@ def _seed_streams(seed, n):
     return ss.spawn(n)
 
 
-def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="motor", nominal=None,
-                noise=_DefaultNoise(_DEFAULT_NOISE), extra=None, **study_kw):
+def monte_carlo(loop: control.InterconnectedSystem, T: float | np.typing.ArrayLike, n: int, *, seed: int = 0, rel: float = 0.3,
+                fields: Sequence[str] = ("Ia", "Ip"), plant: str = "motor", nominal: MotorParams | None = None,
+                noise: str | None = _DefaultNoise(_DEFAULT_NOISE), extra: Mapping[str, Any] | None = None,
+                **study_kw: Any) -> Table:
     """Monte Carlo over perturbed plants and noise seeds.
 
     Scenario ``i`` uses ``nominal.perturbed(rel, seed=<stream i of seed>, fields=fields)``
@@ -522,7 +534,8 @@ def monte_carlo(loop, T, n, *, seed=0, rel=0.3, fields=("Ia", "Ip"), plant="moto
     return run_study(loop, T, scen, n=n, **study_kw)
 
 
-def sweep(loop, T, grid, *, mode="product", repeat=1, seed=None, noise=_DefaultNoise(_DEFAULT_NOISE), **study_kw):
+def sweep(loop: control.InterconnectedSystem, T: float | np.typing.ArrayLike, grid: Mapping[str, Any], *, mode: str = "product", repeat: int = 1,
+          seed: int | None = None, noise: str | None = _DefaultNoise(_DEFAULT_NOISE), **study_kw: Any) -> Table:
     """Sweep over a grid of kernel fields (lambda, K, phi, noise power, ...).
 
     Parameters

@@ -14,6 +14,12 @@ batch is chunked.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Callable, Mapping
+    from typing import Any
+
 import dataclasses
 import inspect
 import json
@@ -255,7 +261,9 @@ def _all_failed_message(preset, space, rows):
             f"the bounds {box} hold no gains that finish the training runs: move or narrow them")
 
 
-def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None, client=None, progress=None):
+def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None = None, budget: int = 1000,
+         seed: int = 0, bounds: Mapping[str, Any] | None = None, client: Any = None,
+         progress: bool | Callable[..., Any] | None = None) -> TuneResult:
     """Tune a preset's gains on a training scenario set.
 
     Parameters

@@ -22,7 +22,7 @@ import spherectl as sc  # noqa: E402
 from spherectl._backend import backend  # noqa: E402
 from spherectl.blocks import Kernel, make_block, param, port  # noqa: E402
 from spherectl.sim import FusedLoop, initial_state, time_grid  # noqa: E402
-from spherectl.sim.compiled import evaluate_twin, registered_kernels, simulate_compiled, twin_for  # noqa: E402
+from spherectl.sim.compiled import evaluate_twin, registered_kernels, twin_for  # noqa: E402
 from spherectl.sim.engine import run_engine  # noqa: E402
 
 DT = 1e-3

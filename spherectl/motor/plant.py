@@ -16,7 +16,7 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
                            check_flag, check_health_limits)
-from ..blocks import Kernel, make_block, param, signal_names
+from ..blocks import Kernel, make_block, param
 from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS

@@ -8,10 +8,16 @@ rebuilds a loop with one block exchanged.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Sequence
+
 import control
 import numpy as np
 
 from ._validation import check_dt, check_name
+from .blocks import params_checked
 from .controllers import Controller, torque_saturation
 
 __all__ = ["closed_loop", "replace_block", "loop_blocks", "check_wiring", "check_loop", "sample_time"]
@@ -116,7 +122,7 @@ def _check_single_drivers(loop):
                          "with controllers.torque_sum)")
 
 
-def check_loop(loop, *, linearize=False, inputs=False):
+def check_loop(loop: control.InputOutputSystem, *, linearize: bool = False, inputs: bool = False) -> control.InputOutputSystem:
     """Check a closed loop before it is simulated or linearised; return it unchanged.
 
     :func:`closed_loop` and :func:`replace_block` run it on what they build,
@@ -213,8 +219,11 @@ def _check_dt(blocks, dt):
     return concrete.pop() if concrete else 0.0
 
 
-def closed_loop(plant, reference, controller, *, disturbance=None, actuator=None, dt=None, name="loop",
-                sensor=None, estimator=None, delay=None, drive=None):
+def closed_loop(plant: control.InputOutputSystem, reference: control.InputOutputSystem, controller: Controller | Sequence[control.InputOutputSystem], *,
+                disturbance: control.InputOutputSystem | None = None, actuator: control.InputOutputSystem | Sequence[control.InputOutputSystem] | None = None,
+                dt: float | None = None, name: str = "loop", sensor: control.InputOutputSystem | None = None,
+                estimator: control.InputOutputSystem | None = None, delay: control.InputOutputSystem | None = None,
+                drive: control.InputOutputSystem | None = None) -> control.InterconnectedSystem:
     """Interconnect reference, controller, actuator, plant (and disturbance) into one system.
 
     Parameters
@@ -307,8 +316,8 @@ def _wire(blocks, name, dt=None):
             raise _continuous_sign_error(rough)
     check_wiring(blocks)
     outputs = [lab for b in blocks for lab in b.output_labels]
-    loop = check_loop(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs, name=name,
-                                           check_unused=False, dt=common_dt))
+    loop = check_loop(params_checked(control.interconnect(blocks, inplist=[], outlist=outputs, outputs=outputs,
+                                                          name=name, check_unused=False, dt=common_dt)))
     loop.params = loop_params(blocks)
     return loop
 
@@ -449,7 +458,7 @@ def loop_blocks(plant, reference, controller, *, disturbance=None, actuator=None
     return blocks
 
 
-def replace_block(loop, new_block, name=None):
+def replace_block(loop: control.InterconnectedSystem, new_block: control.InputOutputSystem, name: str | None = None) -> control.InterconnectedSystem:
     """Rebuild ``loop`` with block ``name`` (default ``new_block.name``) replaced.
 
     Every other block is reused unchanged; signals keep their names.

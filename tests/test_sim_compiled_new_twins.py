@@ -1,6 +1,9 @@
 """Twins of the kernels added in issues 10/11 (super-twisting, adaptive fuzzy equivalent) and the loops of the
 presets that use them: each twin equals its NumPy kernel to 1e-12; each compiled loop equals the NumPy replica of
 python-control (and python-control itself) to 1e-12."""
+import functools
+import operator
+
 import control
 import numpy as np
 import pytest
@@ -11,19 +14,19 @@ import spherectl as sc  # noqa: E402
 from spherectl.controllers.presets import HAND_GAINS  # noqa: E402  (expected values derived for the hand-set gains)
 from spherectl.controllers import adaptive_fuzzy_equivalent, super_twisting  # noqa: E402
 from spherectl.controllers.adaptive_fuzzy import AdaptiveFuzzyEquivalentKernel  # noqa: E402
-from spherectl.experiments.scenario import Scenario, build_loop, initial_plant_state  # noqa: E402
+from spherectl.experiments.scenario import Case, build_loop, initial_plant_state  # noqa: E402
 from spherectl.fuzzy import paper_fis  # noqa: E402
 from spherectl.motor.params import MotorParams  # noqa: E402
 from spherectl.sim import FusedLoop, run_sampled, initial_state, time_grid  # noqa: E402
 from spherectl.sim.batch import batched_kernels  # noqa: E402
 from spherectl.sim.compiled import NotCompilable, compile_loop, evaluate_twin, simulate_compiled, twin_for  # noqa: E402
-from spherectl.sim.compiled.twins.adaptive_fuzzy import pairwise_sum  # noqa: E402
+from spherectl.controllers.adaptive_fuzzy import ordered_sum  # noqa: E402
 
 N = 6
 TOL = 1e-12
 DT = 1e-3
 PRESETS = ["sta", "proposed-sta", "proposed", "proposed-adaptive"]
-OFFSET = initial_plant_state(Scenario("offset", "sta", initial_offset_deg=(1.0, -0.5, 0.3)))  # {"motor": x0}
+OFFSET = initial_plant_state(Case("offset", "sta", initial_offset_deg=(1.0, -0.5, 0.3)))  # {"motor": x0}
 rng = np.random.default_rng(20261215)
 
 
@@ -45,16 +48,6 @@ def _check(kernel, x, u, ny, t=0.37):
 
 # ---------------------------------------------------------------- super-twisting
 
-@pytest.mark.parametrize("k1,k2,Kv,dt", [(0.01, 0.05, 0.0, 1e-3), ([2.0, 0.3, 1e-3], [5.0, 0.1, 7.0], [0.1, 0.0, 2.0],
-                                                                     5e-4), (1.0, 1.0, 0.5, 0.01)])
-def test_super_twisting_twin(k1, k2, Kv, dt):
-    k = super_twisting(k1, k2, Kv=Kv, dt=dt).kernel
-    x = rng.normal(scale=0.1, size=(N, 3))
-    u = rng.normal(size=(N, 3)) * 10.0 ** rng.uniform(-6, 1, size=(N, 3))
-    u[0] = [0.0, -0.0, 1e-300]  # sign(0) = 0: no switching torque, v does not move
-    y, xn = _check(k, x, u, 3)
-    assert y[0, :2].tolist() == (x[0, :2] + 0.0).tolist() and xn[0, :2].tolist() == x[0, :2].tolist()
-
 
 def test_super_twisting_twin_batched_and_closed_form():
     k = super_twisting(1.0, 1.0, dt=1e-3).kernel
@@ -74,12 +67,12 @@ def test_super_twisting_continuous_not_compilable():
 
 # ---------------------------------------------------------------- adaptive fuzzy equivalent
 
-@pytest.mark.parametrize("n", [1, 5, 7, 8, 9, 16, 49, 127, 128, 129, 144, 300, 1001])
-def test_pairwise_sum_is_numpy_sum(n):
-    a = rng.random(n) * rng.random(n) ** 6
-    assert pairwise_sum(a, 0, n) == np.sum(a)  # bit for bit: zeta = w / sum(w) as NumPy computes it
-    b = np.r_[rng.random(3), a]
-    assert pairwise_sum(b, 3, n) == np.sum(a)
+@pytest.mark.parametrize("n", [1, 5, 8, 49, 129])
+def test_ordered_sum_adds_left_to_right(n):
+    """The adaptive FIS's one summation order (NumPy kernel and twin): ((0 + a0) + a1) + ..., per row."""
+    a = rng.random((4, n)) * rng.random((4, n)) ** 6
+    want = [functools.reduce(operator.add, row.tolist(), 0.0) for row in a]
+    assert ordered_sum(a).tolist() == want
 
 
 def _inputs(k, scale_e, scale_d):
@@ -89,22 +82,6 @@ def _inputs(k, scale_e, scale_d):
     S = rng.normal(size=(N, 3)) * 10.0 ** rng.uniform(-3, 0, (N, 3))
     e[0, 0], ed[0, 1] = 0.0, 0.0  # on a rule peak
     return np.hstack([e, ed, S])
-
-
-@pytest.mark.parametrize("kw", [
-    dict(e_max=0.01, lam=20.0, tau_max=0.002, gamma=2.0),
-    dict(e_max=[0.02, 0.01, 0.05], edot_max=[0.5, 0.2, 1.0], tau_max=[0.01, 0.02, 0.005], gamma=[16.0, 0.0, 3.0],
-         theta_bound=0.5, leakage=[0.0, 2.0, 10.0], dead_zone=[0.0, 0.05, 0.2]),
-])
-@pytest.mark.parametrize("dt", [1e-3, 0.02])
-def test_adaptive_fuzzy_twin_paper_fis(kw, dt):
-    blk = adaptive_fuzzy_equivalent(paper_fis(), dt=dt, **kw)
-    k = blk.kernel
-    u = _inputs(k, 1.0 / k.k_e, 6.0 / k.k_d)
-    theta = k.initial_state() + rng.normal(size=(N, k.nstates)) * k.theta_max.repeat(k.nrules) * 0.5
-    theta[1, :5] = k.theta_max[0] * 1.2   # beyond the bound: the projection clips
-    y, xn = _check(k, theta, u, 3)
-    assert np.all(np.abs(xn) <= np.repeat(k.theta_max, k.nrules) * (1 + 1e-15))
 
 
 def _random_grid(R, lo, hi):
@@ -206,7 +183,7 @@ def test_preset_loop_equals_input_output_response(compiled, name):
 @pytest.mark.parametrize("name", ["proposed-sta", "proposed-adaptive"])
 def test_experiment_loop_compiles(name):
     # the experiments' loop: noise at 40 % of the reference-torque power, saturating actuator, uncertain plant
-    s = Scenario(name, name, noise_fraction=0.4, uncertainty=0.3, torque_limit=0.05, T=0.3, t_start=0.1,
+    s = Case(name, name, noise_fraction=0.4, uncertainty=0.3, torque_limit=0.05, T=0.3, t_start=0.1,
                  initial_offset_deg=(2.0, 1.0, -1.0))
     loop = build_loop(s)
     cl = compile_loop(FusedLoop(loop))

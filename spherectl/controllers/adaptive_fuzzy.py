@@ -41,7 +41,7 @@ import dataclasses
 import numpy as np
 
 from .._validation import as_vec3, check_positive
-from ..blocks import Kernel, make_block
+from ..blocks import Kernel, param, make_block
 from .common import split
 from .fuzzy_scaling import FuzzyScaling, fuzzy_scaling
 
@@ -83,7 +83,17 @@ def rule_strengths(xe, xd, e_terms, d_terms):
     mu_e, mu_d = _tri(xe, e_terms), _tri(xd, d_terms)
     w = np.minimum(mu_e[..., :, None], mu_d[..., None, :])
     w = w.reshape(w.shape[:-2] + (-1,))
-    return w / w.sum(-1, keepdims=True)
+    return w / ordered_sum(w)[..., None]
+
+
+def ordered_sum(a):
+    """``a.sum(-1)`` added left to right, ``((0 + a_0) + a_1) + ...``: the one summation order of the
+    adaptive fuzzy equivalent, shared by its NumPy kernel and its compiled twin (NumPy's own ``sum`` is
+    pairwise and ``einsum``'s order depends on the CPU's SIMD width)."""
+    tot = np.zeros(a.shape[:-1])
+    for r in range(a.shape[-1]):
+        tot = tot + a[..., r]
+    return tot
 
 
 def triangle_params(variable):
@@ -138,22 +148,23 @@ def table_consequents(fis):
 @dataclasses.dataclass(frozen=True)
 class AdaptiveFuzzyEquivalentKernel(Kernel):
     """States ``theta`` (3 axes x R rules, axis-major); inputs ``e, edot, S``; output ``tau_eq``."""
+    twin = "spherectl.controllers._twin_adaptive_fuzzy:TWIN_ADAPTIVE_FUZZY_EQUIVALENT"  # hand twin, loaded lazily
 
     derived_from = ("lam",)  # k_d from edot_max = lam e_max (fuzzy_scaling)
 
-    e_terms: np.ndarray  # (Re, 3) triangles on the e universe
-    d_terms: np.ndarray  # (Rd, 3) triangles on the edot universe
-    e_range: tuple
-    d_range: tuple
-    k_e: np.ndarray      # (3,) input scalings
-    k_d: np.ndarray
-    gamma: np.ndarray    # (3,) adaptation rates (N m per (rad/s) per s)
-    theta0: np.ndarray   # (3, R) initial consequents (N m)
-    theta_min: np.ndarray  # (3,) projection bounds (N m)
-    theta_max: np.ndarray
-    sigma: np.ndarray    # (3,) leakage (1/s)
-    dead_zone: np.ndarray  # (3,) rad/s
-    dt: float = 0.0
+    e_terms: np.ndarray = param(structural=True, doc="(Re, 3) triangles on the e universe")
+    d_terms: np.ndarray = param(structural=True, doc="(Rd, 3) triangles on the edot universe")
+    e_range: tuple = param(structural=True, doc="e universe")
+    d_range: tuple = param(structural=True, doc="edot universe")
+    k_e: np.ndarray = param(axis=True, rule="positive", doc="input scaling of e (1/rad)")
+    k_d: np.ndarray = param(axis=True, rule="positive", doc="input scaling of edot (s/rad)")
+    gamma: np.ndarray = param(axis=True, rule="nonnegative", doc="adaptation rate (N m per (rad/s) per s)")
+    theta0: np.ndarray = param(rule="finite", table=True, doc="(3, R) initial consequents (N m)")
+    theta_min: np.ndarray = param(axis=True, doc="projection lower bounds (N m)")
+    theta_max: np.ndarray = param(axis=True, doc="projection upper bounds (N m)")
+    sigma: np.ndarray = param(axis=True, rule="nonnegative", doc="leakage (1/s)")
+    dead_zone: np.ndarray = param(axis=True, rule="nonnegative", doc="no S-driven adaptation while |S| <= it (rad/s)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
     @property
     def nrules(self):
@@ -178,7 +189,7 @@ class AdaptiveFuzzyEquivalentKernel(Kernel):
 
     def output(self, t, x, u):
         e, edot, _ = split(u, 3, 3, 3)
-        return np.einsum("...jr,...jr->...j", self.theta(x), self.zeta(e, edot))
+        return ordered_sum(self.theta(x) * self.zeta(e, edot))
 
     def rate(self, th, e, edot, S):
         """``theta'`` before projection, shape ``(..., 3, R)``."""

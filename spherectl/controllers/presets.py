@@ -28,6 +28,13 @@ Default gains are the tuned ones (:mod:`spherectl.data`) for
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from typing import Any
+    
+    from ..motor.params import MotorParams
+
 import dataclasses
 import functools
 import numbers
@@ -405,7 +412,8 @@ def _resolve_gains(name, gains):
     return {**DEFAULT_GAINS[name], **gains}
 
 
-def controller(name, nominal_params=None, *, dt=0, envelope=None, **gains):
+def controller(name: str, nominal_params: MotorParams | None = None, *, dt: float = 0, envelope: Envelope | None = None,
+               **gains: Any) -> Controller:
     """Build a named controller preset.
 
     Parameters

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..analysis import metrics as M
 from ..controllers import PRESETS
-from .scenario import Scenario, build_loop, initial_plant_state, scenario_metrics
+from .scenario import Case, build_loop, initial_plant_state, scenario_metrics
 
 __all__ = ["REALISTIC_CONDITIONS", "judge", "robustness", "claims_under_realistic", "hardware_metrics", "realistic_csv",
            "realistic_markdown", "plot_robustness",
@@ -42,7 +42,7 @@ _HW_KEYS = ("i_peak", "i_rms", "v_sat_frac")
 def realistic_scenarios(presets=None, *, T=8.0, t_start=4.0):
     """Scenarios ``"<preset>/<condition>"`` for :data:`REALISTIC_CONDITIONS` (every preset by default)."""
     presets = list(PRESETS) if presets is None else list(presets)
-    return [Scenario(f"{p}/{label}", p, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    return [Case(f"{p}/{label}", p, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
             for p in presets for label, u, n in REALISTIC_CONDITIONS]
 
 
@@ -141,7 +141,7 @@ def robustness(preset="proposed", *, T=4.0, t_start=2.0, condition="nominal"):
         :func:`hardware_metrics`.
     """
     label, u, n = next(c for c in REALISTIC_CONDITIONS if c[0] == condition)
-    base = Scenario(f"{preset}/{label}", preset, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
+    base = Case(f"{preset}/{label}", preset, uncertainty=u, noise_fraction=n, T=T, t_start=t_start)
     out = {}
     ms = run_hardware([base] * len(BITS), [{"bits": b} for b in BITS])
     out["bits"] = list(zip(BITS, ms))
@@ -222,13 +222,13 @@ def plot_robustness(curves):
     fig, ax = plt.subplots(1, 3, figsize=(11, 3.4), constrained_layout=True)
     b = curves["bits"]
     ax[0].semilogy([k for k, _ in b], [m["rms_e_deg"] for _, m in b], "o-")
-    ax[0].set(xlabel="sensor resolution (bits per turn)", ylabel="RMS tracking error (deg)")
+    ax[0].set(xlabel="sensor resolution (bits per turn)", ylabel="RMS tracking error (deg)", xticks=[k for k, _ in b])
     d = curves["delay"]
-    ax[1].semilogy([k for k, _ in d], [m["rms_e_deg"] for _, m in d], "o-")
-    ax[1].set(xlabel="transport delay (samples)", xticks=[k for k, _ in d])
+    ax[1].plot([k for k, _ in d], [m["rms_e_deg"] for _, m in d], "o-")
+    ax[1].set(xlabel="transport delay (samples)", xticks=[k for k, _ in d], ylim=(0, None))
     e = curves["estimator"]
-    ax[2].bar(range(len(e)), [m["rms_e_deg"] for _, m in e])
-    ax[2].set(xticks=range(len(e)), xticklabels=[k for k, _ in e], xlabel="velocity estimator", yscale="log")
+    ax[2].bar(range(len(e)), [m["rms_e_deg"] for _, m in e])   # bars from 0: a linear axis
+    ax[2].set(xticks=range(len(e)), xticklabels=[k for k, _ in e], xlabel="velocity estimator")
     fig.suptitle(f"{curves.get('preset', 'proposed')} under realistic sensing and actuation "
                  "(others at the realistic defaults)")
     return fig

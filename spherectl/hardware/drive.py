@@ -105,6 +105,7 @@ class CoilDriveKernel(Kernel):
     batch row when stacked, shape ``(N,)``); the layout, ``substeps``, ``pi``,
     ``dt`` and ``rcond`` are one value per batch.
     """
+    twin = "spherectl.hardware._twin:TWIN_COIL_DRIVE"  # hand twin, loaded lazily
 
     layout: Any = param(structural=True, doc="ActuatorLayout (poles, coils, profile)")
     R: float = param(rule="positive", default=4.0, doc="coil resistance (ohm)")

@@ -1,6 +1,11 @@
 """The spherical-motor plant as a python-control ``NonlinearIOSystem``."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from ..blocks import KernelSystem
+
 import dataclasses
 import math
 from typing import Any
@@ -11,7 +16,7 @@ import numpy as np
 from .._backend import use_numba
 from .._validation import (SimulationError, SingularOrientationError, as_float_array, check_dt, check_field,
                            check_flag, check_health_limits)
-from ..blocks import Kernel, make_block, signal_names
+from ..blocks import Kernel, make_block, param
 from . import _numba_plant
 from .dynamics import _forward
 from .kinematics import SINGULAR_COS
@@ -38,18 +43,21 @@ class MotorKernel(Kernel):
     step of length ``dt``, integrated by ``substeps`` classical RK4 steps.
     ``qdot_max`` and ``cos_margin`` are the plant's health limits (:meth:`health`).
     """
+    twin = "spherectl.motor._twin_plant:TWIN_MOTOR"  # hand twin, loaded lazily
 
-    params: Any  # MotorParams or ParamBatch
-    dt: float = 0.0
-    substeps: int = 1
-    disturbance: bool = False
-    tol: float = SINGULAR_COS
-    qdot_max: float = QDOT_MAX
-    cos_margin: float = COS_MARGIN
+    params: Any = param(doc="MotorParams or ParamBatch (checked by check_value)")
+    dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
+    substeps: int = param(structural=True, default=1, doc="RK4 steps per sample")
+    disturbance: bool = param(structural=True, default=False, doc="whether a disturbance input d is added")
+    tol: float = param(rule="nonnegative", static=True, default=SINGULAR_COS,
+                       doc="|cos beta| below which the rotor is singular")
+    qdot_max: float = param(rule="positive_inf", static=True, default=QDOT_MAX,
+                            doc="health limit: |qdot| above it (rad/s) is a diverged run")
+    cos_margin: float = param(rule="nonnegative", static=True, default=COS_MARGIN,
+                              doc="health limit: |cos beta| below it met the singularity")
 
     nstates = 6
     feedthrough = False
-    unbatchable = ("dt", "substeps", "disturbance", "tol", "qdot_max", "cos_margin")
     start_signals = ("qd", "qd_dot")  # the plant starts on the reference
 
     def check_value(self, field, value, label):
@@ -218,8 +226,9 @@ def check_substeps(value, name="substeps"):
     return int(value)
 
 
-def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, substeps=None, qdot_max=QDOT_MAX,
-                    cos_margin=COS_MARGIN):
+def spherical_motor(params: MotorParams | ParamBatch | None = None, *, name: str = "motor", disturbance: bool = False,
+                    dt: float = 0, substeps: int | None = None, qdot_max: float = QDOT_MAX,
+                    cos_margin: float = COS_MARGIN) -> KernelSystem:
     """Spherical-motor rotor as a python-control ``NonlinearIOSystem``.
 
     States ``alpha, beta, gamma, alpha_dot, beta_dot, gamma_dot``; inputs
@@ -283,7 +292,8 @@ def spherical_motor(params=None, *, name="motor", disturbance=False, dt=0, subst
     return make_block(kernel, inputs=inputs, outputs=["q", "qdot"], states=list(STATE_NAMES), name=name, dt=dt)
 
 
-def linearize_plant(plant, q0, qdot0=(0.0, 0.0, 0.0), tau0=None, *, name=None):
+def linearize_plant(plant: KernelSystem, q0: np.typing.ArrayLike, qdot0: np.typing.ArrayLike = (0.0, 0.0, 0.0), tau0: np.typing.ArrayLike | None = None, *,
+                    name: str | None = None) -> control.StateSpace:
     """Linearise the plant about an orientation and rate, keeping signal names.
 
     By default ``tau0`` is the torque that holds the operating point

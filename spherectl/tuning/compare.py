@@ -55,8 +55,8 @@ def compare(gains=None, presets=None, *, train=None, heldout=None, objective=Non
     presets : sequence of str, optional
         Presets to compare (default: those in ``gains``).
     train, heldout
-        Training :class:`ScenarioSet` (or ``{name: ScenarioSet}``, pooled) and
-        ``{name: ScenarioSet}`` held-out sets (defaults
+        Training :class:`EvalSet` (or ``{name: EvalSet}``, pooled) and
+        ``{name: EvalSet}`` held-out sets (defaults
         :func:`~spherectl.tuning.family_training_sets`,
         :func:`~spherectl.tuning.family_heldout_sets`).
     objective : TrackingObjective, optional

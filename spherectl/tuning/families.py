@@ -38,7 +38,7 @@ import numpy as np
 
 from ..controllers.envelope import Envelope
 from ..motor import MotorParams
-from .scenarios import ScenarioSet, _noise_power
+from .scenarios import EvalSet, _noise_power
 
 __all__ = ["TRAINING_FAMILIES", "HELDOUT_FAMILIES", "HELDOUT_OFFSETS_DEG", "family_training_sets",
            "family_heldout_sets", "check_disjoint", "draw_plants", "transfer_plant", "transfer_sets"]
@@ -72,7 +72,7 @@ def _offset(mag, k):
 
 
 def family_training_sets(*, T=6.0, t_start=2.0, seed=100, envelope=None):
-    """The training sets by family (module docstring), ``{name: ScenarioSet}``, 16 scenarios in all.
+    """The training sets by family (module docstring), ``{name: EvalSet}``, 16 scenarios in all.
 
     Examples
     --------
@@ -107,7 +107,7 @@ def family_training_sets(*, T=6.0, t_start=2.0, seed=100, envelope=None):
             noisy = (k + j) % 2 == 0
             off = _offset(10.0, k) if (k + j) % 4 == 1 else (0.0, 0.0, 0.0)
             name = f"train-{fam}-{i}-{j}"
-            sets[name] = ScenarioSet(name, r, (plants[j],), (seed_no,), power if noisy else None, T=T,
+            sets[name] = EvalSet(name, r, (plants[j],), (seed_no,), power if noisy else None, T=T,
                                      t_start=t_start, initial_offset_deg=off, family=fam)
             seed_no += 1
         k += 1
@@ -116,7 +116,7 @@ def family_training_sets(*, T=6.0, t_start=2.0, seed=100, envelope=None):
 
 def family_heldout_sets(*, T=7.0, t_start=2.0, offsets_deg=HELDOUT_OFFSETS_DEG, noise=(False, True),
                         corners=True, envelope=None, families=HELDOUT_FAMILIES):
-    """The held-out sets by family (module docstring), ``{name: ScenarioSet}``.
+    """The held-out sets by family (module docstring), ``{name: EvalSet}``.
 
     One set per family, noise setting and initial offset; each holds the
     nominal plant and (``corners``) the 8 corners of the envelope's box with
@@ -144,7 +144,7 @@ def family_heldout_sets(*, T=7.0, t_start=2.0, offsets_deg=HELDOUT_OFFSETS_DEG, 
                 name = f"{fam}-{'noisy' if noisy else 'clean'}-{mag:g}deg"
                 seeds = tuple(range(seed_no, seed_no + len(plants)))
                 seed_no += len(plants)
-                out[name] = ScenarioSet(name, refs[fam], plants, seeds, power if noisy else None, T=T,
+                out[name] = EvalSet(name, refs[fam], plants, seeds, power if noisy else None, T=T,
                                         t_start=t_start, initial_offset_deg=_offset(mag, m), family=fam)
     return out
 
@@ -160,7 +160,7 @@ def transfer_plant(nominal=None):
 def transfer_sets(*, T=8.0, t_start=3.0):
     """The transfer check (README): a figure-eight (25 deg, 6 s) and a wider, faster circle (30 deg, 3 s) on
     :func:`transfer_plant`, clean and with the 40 % noise, from rest on the reference's start and from 8 and
-    20 deg off (at rest), ``{name: ScenarioSet}`` (one scenario each; noise seed 12345)."""
+    20 deg off (at rest), ``{name: EvalSet}`` (one scenario each; noise seed 12345)."""
     power = _noise_power()
     refs = {"figure-eight-25deg-6s": ("sine", (25.0, 25.0, 0.0), (1 / 6, 1 / 3, 0.0), (0.0, 0.0, 0.0)),
             "circle-30deg-3s": ("circle", 30.0, 3.0)}
@@ -170,7 +170,7 @@ def transfer_sets(*, T=8.0, t_start=3.0):
         for noisy in (False, True):
             for k, mag in enumerate((0.0, 8.0, 20.0)):
                 name = f"transfer-{rname}-{'noisy' if noisy else 'clean'}-rest{'' if not mag else f'-{mag:g}deg'}"
-                out[name] = ScenarioSet(name, ref, (p,), (12345,), power if noisy else None, T=T, t_start=t_start,
+                out[name] = EvalSet(name, ref, (p,), (12345,), power if noisy else None, T=T, t_start=t_start,
                                         initial_offset_deg=_offset(mag, k), from_rest=True, family="transfer")
     return out
 

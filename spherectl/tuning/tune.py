@@ -14,6 +14,12 @@ batch is chunked.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only (not imported at run time)
+    from collections.abc import Callable, Mapping
+    from typing import Any
+
 import dataclasses
 import inspect
 import json
@@ -128,7 +134,7 @@ class TuneResult:
         One row per evaluated candidate: ``generation``, ``candidate``, every
         searched gain, ``objective``, ``rms_deg``, ``tv``, ``n_failed``.
     train : dict
-        ``{name: ScenarioSet}``: the scenarios the gains were tuned on.
+        ``{name: EvalSet}``: the scenarios the gains were tuned on.
     space : dict
         ``{gain: Bound}`` searched.
     budget, seed : int
@@ -261,17 +267,18 @@ def _all_failed_message(preset, space, rows):
             f"the bounds {box} hold no gains that finish the training runs: move or narrow them")
 
 
-def tune(preset, *, train=None, objective=None, budget=1000, seed=0, bounds=None, client=None, progress=None,
-         rule=True):
+def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None = None, budget: int = 1000,
+         seed: int = 0, bounds: Mapping[str, Any] | None = None, client: Any = None,
+         progress: bool | Callable[..., Any] | None = None, rule: bool = True) -> TuneResult:
     """Tune a preset's gains on a training scenario set.
 
     Parameters
     ----------
     preset : str
         A preset of :func:`spherectl.controller`.
-    train : ScenarioSet or dict of ScenarioSet, optional
+    train : EvalSet or dict of EvalSet, optional
         Training scenarios, pooled (default
-        :func:`~spherectl.tuning.family_training_sets`: 20 scenarios of 7 s
+        :func:`~spherectl.tuning.family_training_sets`: 16 scenarios of 6 s
         over four reference families, plants over the envelope's box, half
         with the 40 % noise, a quarter starting 10 deg off).
     objective : callable, optional

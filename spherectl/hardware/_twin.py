@@ -2,11 +2,11 @@
 
 * Estimators: declared law kernels (:mod:`spherectl.hardware.estimators`); their
   twins are generated from the laws (:func:`spherectl.sim.compiled.registry.law_twin`).
-* Sensor: the counter-based normal of :func:`spherectl.sim.compiled.twins.signals.normal3`
+* Sensor: the counter-based normal of :func:`spherectl.signals._twin.normal3`
   and the mid-tread quantiser; latency from the state width.
 * Delay: a shift register (the width of the state gives the delay).
-* Coil drive: the allocator twin (:func:`.actuator.allocator_output`, scaled
-  minimum-norm currents at ``q_meas``), ``K(q)`` of :func:`.actuator.torque_matrix_row`
+* Coil drive: the allocator twin (:func:`spherectl.motor._twin_torque.allocator_output`, scaled
+  minimum-norm currents at ``q_meas``), ``K(q)`` of :func:`spherectl.motor._twin_torque.torque_matrix_row`
   for the back-EMF and the torque, and the exact R-L substeps with the PI of
   :class:`~spherectl.hardware.drive.CoilDriveKernel`, in the kernel's order.
 """
@@ -15,13 +15,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ....hardware.delay import DelayKernel
-from ....hardware.drive import CoilDriveKernel
-from ....hardware.sensor import SensorKernel
-from ....signals.disturbance import SAMPLE_EPS
-from ..registry import Param, Twin, register_twin
-from .actuator import _geometry, _profile_reason, allocator_output, torque_matrix_row
-from .signals import normal3
+from spherectl.motor._twin_torque import _geometry, _profile_reason, allocator_output, torque_matrix_row
+from spherectl.signals._twin import normal3
+from spherectl.signals.disturbance import SAMPLE_EPS
+from spherectl.sim.compiled.registry import Param, Twin
 
 __all__ = ["sensor_output", "sensor_update", "delay_output", "delay_update", "drive_output", "drive_update"]
 
@@ -62,10 +59,10 @@ def sensor_update(t, x, u, xn, res, noise, seed, dt, z):
     return False
 
 
-register_twin(SensorKernel, Twin(
+TWIN_SENSOR = Twin(
     functions=lambda k: (sensor_output, sensor_update),
     params=lambda k, n: [Param(k.resolution, tail=(3,)), Param(k.noise, tail=(3,)),
-                         Param(k.seed, dtype=np.uint64), Param(float(k.dt)), Param.scratch((4,))]))
+                         Param(k.seed, dtype=np.uint64), Param(float(k.dt)), Param.scratch((4,))])
 
 
 # ---------------------------------------------------------------- delay
@@ -92,7 +89,7 @@ def delay_update(t, x, u, xn):
     return False
 
 
-register_twin(DelayKernel, Twin(functions=lambda k: (delay_output, delay_update), params=lambda k, n: []))
+TWIN_DELAY = Twin(functions=lambda k: (delay_output, delay_update), params=lambda k, n: [])
 
 
 # ---------------------------------------------------------------- coil drive
@@ -190,5 +187,5 @@ def _drive_params(k, n):
                             Param.scratch((C,)), Param.scratch((C,)), Param.scratch((3, C)), Param.scratch((4,))])
 
 
-register_twin(CoilDriveKernel, Twin(functions=lambda k: (drive_output, drive_update), params=_drive_params,
-                                    supported=lambda k: _profile_reason(k.layout)))
+TWIN_COIL_DRIVE = Twin(functions=lambda k: (drive_output, drive_update), params=_drive_params,
+                                    supported=lambda k: _profile_reason(k.layout))

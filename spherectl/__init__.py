@@ -22,7 +22,7 @@ from .motor import condition_number as torque_condition_number
 
 from . import analysis, controllers, experiments, fuzzy, motor, plotting, signals, sim
 from . import references  # the short name of spherectl.signals.references (a thin module, spherectl/references.py)
-from .controllers import Controller, controller, PRESETS
+from .controllers import Controller, controller, PRESETS, Envelope, EnvelopeWarning
 from .loops import check_loop, closed_loop, replace_block
 from .sim import simulate, run_batch, run_study, monte_carlo, sweep, Table, set_backend, stack_loops
 from . import tuning
@@ -34,7 +34,7 @@ from ._version import __version__
 __all__ = [
     "__version__", "SingularOrientationError", "SimulationError", "analysis", "controllers", "experiments", "fuzzy", "motor", "plotting", "signals",
     "sim", "references",
-    "Controller", "controller", "PRESETS", "closed_loop", "replace_block", "check_loop", "simulate",
+    "Controller", "controller", "PRESETS", "Envelope", "EnvelopeWarning", "closed_loop", "replace_block", "check_loop", "simulate",
     "run_batch", "run_study", "monte_carlo", "sweep", "Table", "set_backend", "stack_loops", "tuning", "tune",
     "TuneResult", "hardware",
     "MotorParams", "spherical_motor", "linearize_plant",

@@ -274,6 +274,13 @@ def closed_loop(plant: control.InputOutputSystem, reference: control.InputOutput
         (``q``, ``qdot``, ``qd``, ``e``, ``edot``, ``S``, ``tau_cmd``,
         ``tau``, ...).
 
+    Warns
+    -----
+    EnvelopeWarning
+        When the reference leaves the design envelope of a
+        :class:`~spherectl.Controller` (:meth:`Envelope.check_reference
+        <spherectl.Envelope.check_reference>` says by how much).
+
     Raises
     ------
     ValueError
@@ -294,6 +301,9 @@ def closed_loop(plant: control.InputOutputSystem, reference: control.InputOutput
     check_name(name, "name")
     blocks = loop_blocks(plant, reference, controller, disturbance=disturbance, actuator=actuator, sensor=sensor,
                          estimator=estimator, delay=delay, drive=drive)
+    env = getattr(controller, "envelope", None)
+    if env is not None and hasattr(getattr(reference, "kernel", None), "evaluate"):
+        env.warn_if_outside(reference, what=f"reference of this {controller.name!r} loop")  # EnvelopeWarning
     return _wire(blocks, name, dt)
 
 

@@ -13,5 +13,7 @@ __all__ = [
 from . import linear  # noqa: E402
 from .linear import axis_margins, closed_loop_poles, hold_reference, linearize_loop, loop_transfer, pole_scan  # noqa: E402
 
-__all__ += ["linear", "linearize_loop", "closed_loop_poles", "loop_transfer", "axis_margins", "pole_scan",
+from .torque_share import needed_torque, share_of  # noqa: E402
+
+__all__ += ["needed_torque", "share_of", "linear", "linearize_loop", "closed_loop_poles", "loop_transfer", "axis_margins", "pole_scan",
             "hold_reference"]

@@ -167,15 +167,16 @@ def table_task(scenarios, figures, out):
     return {"results": _light(res), "files": files}
 
 
-def lambda_task(controller, lams, T, out):
-    """One controller's lambda sweep (claim 3) with its convergence evidence and figure."""
+def lambda_task(controller, lams, T, out, sampling=False):
+    """One controller's lambda sweep (claim 3) with its convergence evidence and figure; ``sampling=True``:
+    the sampling-limit runs beyond the claim's grid (no figure)."""
     from ..plotting import plot_lambda_sweep, save_figure
     from .paper import convergence_evidence, lambda_scenarios, run_table
 
-    res = run_table(lambda_scenarios(controller, lams, T=T))
+    res = run_table(lambda_scenarios(controller, lams, T=T, sampling=sampling))
     for r in res:
         r.metrics.update(convergence_evidence(r))
-    files = save_figure(plot_lambda_sweep(res), str(Path(out) / f"lambda_sweep_{controller}"))
+    files = [] if sampling else save_figure(plot_lambda_sweep(res), str(Path(out) / f"lambda_sweep_{controller}"))
     return {"results": _light(res), "files": files}
 
 
@@ -248,6 +249,30 @@ def compare_task(preset):
     from ..tuning import compare
 
     return compare(presets=[preset])
+
+
+def transfer_task(preset):
+    """The transfer check of one preset (issue 20): a plant and paths never used in design or training
+    (:func:`spherectl.tuning.families.transfer_sets`), shipped gains; one row per run."""
+    import numpy as np
+
+    from ..tuning.families import transfer_sets
+    from ..tuning.objective import lost_reference
+    from ..tuning.scenarios import evaluate_sets
+
+    rows = []
+    for name, m in evaluate_sets(preset, [{}], transfer_sets()).items():
+        rows.append({"preset": preset, "run": name[len("transfer-"):], "ok": bool(m["ok"][0, 0]),
+                     "rms_deg": float(np.degrees(m["e_rms_total"][0, 0])),
+                     "max_deg": float(np.degrees(m["e_max_total"][0, 0])), "lost": bool(lost_reference(m)[0, 0])})
+    return rows
+
+
+def shares_task(preset):
+    """The fuzzy part's share of the needed torque on the clean held-out runs (:func:`spherectl.tuning.shares_table`)."""
+    from ..tuning.compare import shares_table
+
+    return shares_table([preset])
 
 
 def realistic_task(preset, T, t_start):

@@ -23,11 +23,12 @@ from ..controllers import torque_saturation
 from ..loops import closed_loop
 from ..motor import MotorParams, inverse_dynamics, spherical_motor
 from ..signals import band_limited_white_noise, noise_power_for_fraction
+from ..analysis.torque_share import needed_torque, share_of  # noqa: F401  (re-exported)
 from ..signals.references import circle
 from ..sim.simulate import simulate
 
 __all__ = ["Case", "CaseResult", "run", "build_loop", "reference_torque", "scenario_metrics",
-           "initial_plant_state", "torque_shares", "run_batched", "run_many"]
+           "initial_plant_state", "torque_shares", "run_batched", "run_many", "needed_torque", "share_of"]
 
 
 @dataclasses.dataclass(frozen=True)

@@ -27,9 +27,9 @@ import json
 import numpy as np
 
 from ..sim.studies import Table
-from .objective import TrackingObjective
-from .scenarios import as_sets, evaluate_pooled, training_sets
-from .space import search_space
+from .objective import PENALTY, RobustObjective
+from .scenarios import as_sets, evaluate_pooled
+from .space import design_rule, search_space
 
 __all__ = ["tune", "TuneResult", "minimise", "population_plan", "tune_presets", "write_gains"]
 
@@ -197,6 +197,12 @@ def _progress_callback(progress, total, preset):
     return None
 
 
+def _default_train():
+    from .families import family_training_sets
+
+    return family_training_sets()
+
+
 def _check_space(preset, space, train):
     """Refuse bounds that cannot be searched: structural gains, values the preset refuses, ignored gains.
 
@@ -263,7 +269,7 @@ def _all_failed_message(preset, space, rows):
 
 def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None = None, budget: int = 1000,
          seed: int = 0, bounds: Mapping[str, Any] | None = None, client: Any = None,
-         progress: bool | Callable[..., Any] | None = None) -> TuneResult:
+         progress: bool | Callable[..., Any] | None = None, rule: bool = True) -> TuneResult:
     """Tune a preset's gains on a training scenario set.
 
     Parameters
@@ -271,15 +277,16 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
     preset : str
         A preset of :func:`spherectl.controller`.
     train : EvalSet or dict of EvalSet, optional
-        Training scenarios, pooled (default :func:`~spherectl.tuning.training_sets`:
-        8 scenarios of 8 s of the 20 deg / 4 s circle, inertias within +-30 %,
-        40 % noise with different seeds, and 4 more that start 10 deg off the
-        reference).
+        Training scenarios, pooled (default
+        :func:`~spherectl.tuning.family_training_sets`: 16 scenarios of 6 s
+        over four reference families, plants over the envelope's box, half
+        with the 40 % noise, a quarter starting 10 deg off).
     objective : callable, optional
         ``objective(metrics) -> (n_candidates,)`` (see
         :mod:`spherectl.tuning.objective`); default
-        :class:`~spherectl.tuning.TrackingObjective` (RMS error in deg +
-        0.01 x torque total-variation rate in N m/s; failures -> 1e6).
+        :class:`~spherectl.tuning.RobustObjective` (mean + CVaR of the
+        per-scenario RMS error in deg + 0.01 x torque total-variation rate in
+        N m/s; a failure or a lost reference -> 1e6).
     budget : int
         Maximum number of candidate gain sets evaluated (each on every training scenario).
     seed : int
@@ -292,6 +299,10 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
     progress : bool or callable, optional
         True: a tqdm bar over generations; a callable gets
         ``(generation, n_generations, best_objective)``.
+    rule : bool
+        Apply :func:`~spherectl.tuning.space.design_rule` (fuzzy presets: the
+        switching part's linear term at most a quarter of the fuzzy part's);
+        a candidate that breaks it is infeasible and is not simulated.
 
     Returns
     -------
@@ -306,9 +317,9 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
     (['K', 'lam', 'phi'], True, True)
     """
     space = search_space(preset, bounds)
-    train = as_sets(training_sets() if train is None else train)
+    train = as_sets(_default_train() if train is None else train)
     _check_space(preset, space, train)
-    objective = TrackingObjective() if objective is None else objective
+    objective = RobustObjective() if objective is None else objective
     if not callable(objective):
         raise TypeError(f"objective must be callable as objective(metrics), got {type(objective).__name__}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -335,27 +346,42 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
     def evaluate(X):
         X = np.atleast_2d(X)
         cands = [gains_of(X[:, s]) for s in range(X.shape[1])]
-        metrics = evaluate_pooled(preset, cands, train, client=client)
-        try:
-            j = np.asarray(objective(metrics), float)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"objective must return {len(cands)} real numbers (one per candidate), and "
-                            f"converting what it returned to floats failed: {exc}") from exc
-        if j.shape != (len(cands),):
-            raise ValueError(f"objective must return one value per candidate, shape ({len(cands)},), got shape "
-                             f"{j.shape}")
-        if not np.all(np.isfinite(j)):
-            bad = j[~np.isfinite(j)][0]
-            raise ValueError(f"objective must return finite values, got {bad!r} for candidate "
-                             f"{int(np.flatnonzero(~np.isfinite(j))[0])}: give infeasible candidates a large "
-                             "finite penalty (spherectl.tuning.PENALTY)")
-        terms = objective.terms(metrics) if hasattr(objective, "terms") else (np.full(len(cands), np.nan),) * 2
+        ok = np.array([design_rule(preset, c) if rule else True for c in cands])
+        n = len(cands)
+        j = np.full(n, float(getattr(objective, "penalty", PENALTY)))
+        rms, tv, nf = np.full(n, np.nan), np.full(n, np.nan), np.zeros(n, int)
+        reasons = np.full((n, 1), "design rule", dtype=object)
+        if ok.any():
+            sub = [c for c, k in zip(cands, ok) if k]
+            metrics = evaluate_pooled(preset, sub, train, client=client)
+            try:
+                js = np.asarray(objective(metrics), float)
+            except (TypeError, ValueError) as exc:
+                raise TypeError(f"objective must return {len(sub)} real numbers (one per candidate), and "
+                                f"converting what it returned to floats failed: {exc}") from exc
+            if js.shape != (len(sub),):
+                raise ValueError(f"objective must return one value per candidate, shape ({len(sub)},), got shape "
+                                 f"{js.shape}")
+            if not np.all(np.isfinite(js)):
+                bad = js[~np.isfinite(js)][0]
+                raise ValueError(f"objective must return finite values, got {bad!r} for candidate "
+                                 f"{int(np.flatnonzero(~np.isfinite(js))[0])}: give infeasible candidates a large "
+                                 "finite penalty (spherectl.tuning.PENALTY)")
+            j[ok] = js
+            if hasattr(objective, "terms"):
+                t0, t1 = objective.terms(metrics)
+                rms[ok], tv[ok] = t0, t1
+            nf[ok] = (~np.asarray(metrics["ok"], bool)).sum(1)
+            nf[~ok] = 1  # a candidate refused by the design rule counts as failed
+            rs = np.asarray(metrics.get("reason", np.zeros((len(sub), 0), str)), dtype=object)
+            reasons = np.full((n,) + rs.shape[1:], "design rule", dtype=object)
+            reasons[ok] = rs
+        else:
+            nf[:] = 1
         gen = len(rows)
-        rows.append({"generation": np.full(len(cands), gen), "candidate": np.arange(len(cands)),
+        rows.append({"generation": np.full(n, gen), "candidate": np.arange(n),
                      **{k: np.array([c[k] for c in cands]) for k in names}, "objective": j,
-                     "rms_deg": np.asarray(terms[0], float), "tv": np.asarray(terms[1], float),
-                     "n_failed": (~np.asarray(metrics["ok"], bool)).sum(1),
-                     "reasons": np.asarray(metrics.get("reason", np.zeros((len(cands), 0), str)))})
+                     "rms_deg": rms, "tv": tv, "n_failed": nf, "rule_ok": ok, "reasons": reasons})
         return j
 
     cb = _progress_callback(progress, gens, preset)
@@ -382,7 +408,7 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
 
 
 def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progress=None, status="final",
-                 note=""):
+                 note="", wall_time=False):
     """Tune several presets with the same budget and seed; return the tuned-gains document.
 
     The document is what :mod:`spherectl.data` ships and loads
@@ -398,18 +424,26 @@ def tune_presets(presets, *, budget=1000, seed=0, train=None, client=None, progr
         ``"provisional"`` ones never do.
     note : str
         Free text stored in the provenance.
+    wall_time : bool
+        Store each preset's tuner wall time (s) in its provenance (``wall_time_s``); off by default so that
+        the same seed writes the same file.
     """
     from .._version import __version__
     from ..data import FINAL, PROVISIONAL
 
     if status not in (FINAL, PROVISIONAL):
         raise ValueError(f"status must be {FINAL!r} or {PROVISIONAL!r}, got {status!r}")
+    import time
+
     out = {}
     objective_desc = None
     for p in presets:
+        t0 = time.perf_counter()
         r = tune(p, train=train, budget=budget, seed=seed, client=client, progress=progress)
+        wall = time.perf_counter() - t0
         objective_desc = r.objective_description
-        out[p] = {"gains": r.gains, "objective": r.objective, "status": status, "provenance": r.provenance()}
+        out[p] = {"gains": r.gains, "objective": r.objective, "status": status,
+                  "provenance": {**r.provenance(), **({"wall_time_s": round(wall, 1)} if wall_time else {})}}
     return {"provenance": {"budget": int(budget), "seed": int(seed), "objective": objective_desc,
                            "version": __version__, "status": status, "note": note,
                            "command": f"spherectl tune --preset {','.join(presets)} --budget {budget} --seed {seed}"},

@@ -303,7 +303,7 @@ def closed_loop(plant: control.InputOutputSystem, reference: control.InputOutput
                          estimator=estimator, delay=delay, drive=drive)
     env = getattr(controller, "envelope", None)
     if env is not None and hasattr(getattr(reference, "kernel", None), "evaluate"):
-        env.warn_if_outside(reference, what=f"reference of this {controller.name!r} loop")  # EnvelopeWarning
+        env.warn_if_outside(reference, what=f"reference of this {getattr(controller, 'name', 'controller')!r} loop")  # EnvelopeWarning
     return _wire(blocks, name, dt)
 
 

@@ -362,7 +362,7 @@ def shares_table(presets=None, gains=None, *, heldout=None):
     ``presets`` defaults to the fuzzy presets, ``gains`` to the shipped defaults.
     """
     from ..controllers import DEFAULT_GAINS
-    from .families import HELDOUT_FAMILIES, family_heldout_sets
+    from .families import family_heldout_sets
     from .space import FUZZY_PRESETS
 
     presets = list(FUZZY_PRESETS if presets is None else presets)

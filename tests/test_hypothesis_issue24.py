@@ -34,7 +34,9 @@ def _synthetic(preset, candidates, sets, **kw):
     """
     P, S = len(candidates), 2
     d = np.array([sum(abs(np.log10(abs(v) + 1e-300)) for v in c.values()) for c in candidates])
-    return {"e_rms_total": np.radians(np.repeat(d[:, None], S, 1)), "tau_tv": np.zeros((P, S, 3)),
+    # 0.01 deg per decade, so that no candidate "loses the reference" (RMS > 1 deg) in the robust objective
+    e = np.radians(0.01 * np.repeat(d[:, None], S, 1))
+    return {"e_rms_total": e, "e_max_total": e, "tau_tv": np.zeros((P, S, 3)),
             "ok": np.ones((P, S), bool), "reason": np.full((P, S), "")}
 
 

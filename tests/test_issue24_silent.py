@@ -345,17 +345,16 @@ def test_simulate_honours_on_fail_when_the_compiled_step_raises(monkeypatch):
         sc.simulate(bad, 0.05)
 
 
-def test_substeps_through_params_is_checked_and_applied(L):
-    with pytest.raises(ValueError, match=r"motor.substeps must be a positive integer.*got 0"):
-        sc.simulate(L, 0.01, params={"motor.substeps": 0})
-    with pytest.raises(TypeError, match="motor.substeps must be a positive integer"):
-        sc.simulate(L, 0.01, params={"motor.substeps": 2.5})
+def test_substeps_through_params_is_refused_naming_the_field(L):
+    # substeps is a structural field of the plant (issue 22): params and batches refuse every value with a
+    # message naming it, instead of the base's ZeroDivisionError for 0; the constructor checks the value
+    for bad in (0, 2.5, 2):
+        with pytest.raises(ValueError, match=r"motor.substeps is a structural field"):
+            sc.simulate(L, 0.01, params={"motor.substeps": bad})
     with pytest.raises(ValueError, match="motor.substeps"):
         sc.run_batch(L, 0.01, {"motor.substeps": [0]})
-    L2 = sc.closed_loop(sc.spherical_motor(dt=DT, substeps=2), sc.references.circle(R20, 4.0, dt=DT),
-                        sc.controller("smc-bl", dt=DT))
-    np.testing.assert_array_equal(sc.simulate(L, 0.01, params={"motor.substeps": 2}).states,
-                                  sc.simulate(L2, 0.01).states)
+    with pytest.raises((TypeError, ValueError), match="substeps"):
+        sc.spherical_motor(dt=DT, substeps=0)
 
 
 def test_replace_block_with_a_repeated_sum_input_says_so(L):

@@ -11,16 +11,25 @@ needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler on 
 DT = 1e-3
 
 
-def loop_for(preset, disturbance=None, reference=None):
+def loop_for(preset, disturbance=None, reference=None, **gains):
     plant = sc.spherical_motor(dt=DT, disturbance=disturbance is not None)
     ref = reference or sc.references.circle(0.35, 4.0, dt=DT)
-    return sc.closed_loop(plant, ref, sc.controller(preset, dt=DT), disturbance=disturbance)
+    return sc.closed_loop(plant, ref, sc.controller(preset, dt=DT, **gains), disturbance=disturbance)
+
+
+# The C and numba steps call libm, NumPy its own arctan2/arcsin (the circle reference): those differ in the
+# last bit. A super-twisting loop at its retuned default gains (issue 20) enters the sampled O(dt^2) band
+# within 0.2 s, where sign(S) flips on such a last-bit difference and v jumps by dt k2: C and NumPy then
+# differ by ~1e-4 with no defect (C equals the numba step exactly). Comparisons with NumPy therefore use
+# the pre-retune gains, under which S stays outside the band over the window (no flip, agreement to 1e-14);
+# the default gains are checked against the compiled (numba) step, which C must equal to rounding.
+STA_NO_FLIP = {"lam": 20.0, "k1": 0.01, "k2": 0.05, "Kv": 0.0}
 
 
 @needs_cc
 @pytest.mark.parametrize("preset", ["smc-bl", "proposed", "proposed-adaptive", "pid", "sta"])
 def test_simulate_c_equals_numpy(preset):
-    loop = loop_for(preset)
+    loop = loop_for(preset, **(STA_NO_FLIP if preset == "sta" else {}))
     with backend("numpy"):
         a = sc.simulate(loop, 1.0, method="fused")
     assert a.method == "fused"
@@ -115,8 +124,19 @@ def test_run_batch_c_per_row_noise_seeds():
 
 
 @needs_cc
-def test_run_batch_c_identical_rows_of_an_unbatched_loop():
+def test_simulate_c_equals_compiled_sta_default_gains():
+    # the retuned super-twisting loop chatters in its O(dt^2) band: C must still equal the numba step
     loop = loop_for("sta")
+    a = sc.simulate(loop, 1.0, method="fused")
+    b = sc.simulate(loop, 1.0, method="c")
+    assert a.method == "compiled" and b.method == "c" and b.status == "ok"
+    np.testing.assert_allclose(b.outputs, a.outputs, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.states, a.states, rtol=0, atol=1e-12)
+
+
+@needs_cc
+def test_run_batch_c_identical_rows_of_an_unbatched_loop():
+    loop = loop_for("sta", **STA_NO_FLIP)  # see STA_NO_FLIP
     a = run_batch(loop, 0.2, n=3, keep=True, compiled=False)
     b = run_batch(loop, 0.2, n=3, keep=True, method="c")
     np.testing.assert_array_equal(b.outputs[0], b.outputs[2])

@@ -136,6 +136,18 @@ def test_adaptive_fuzzy_continuous_not_compilable():
 
 # ---------------------------------------------------------------- whole loops of the presets
 
+# The twins call libm; NumPy (python-control's replica) its own arctan2/arcsin in the circle reference:
+# they differ in the last bit (1e-17 in q_d at the first steps, not a twin defect). A super-twisting loop
+# amplifies that, and once S enters the sampled O(dt^2) band (about 0.35-0.4 s into these runs) sign(S)
+# flips on such a difference and v jumps by dt k2: the two runs then differ by ~1e-4 (the difference
+# passes 1e-13 at 0.2 s and 1e-11 at 0.35 s; from the noisy start on the reference it passes 1e-12
+# before 0.2 s). The super-twisting loops are therefore compared with NumPy over the reaching phase
+# only (STA_COMPARE_T s from the offset start, half of it from the reference); the rotor-followed
+# check still uses the whole run.
+STA_PRESETS = ("sta", "proposed-sta")
+STA_COMPARE_T = 0.2
+
+
 def make_loop(name, noise):
     plant = sc.spherical_motor(dt=DT, disturbance=noise)
     dist = sc.signals.band_limited_white_noise(1e-9, 0.01, seed=3, dt=DT) if noise else None
@@ -163,7 +175,8 @@ def test_preset_loop_equals_numpy_replica(compiled, name, noise):
     # FusedLoop(precompute=False) replicates python-control bit for bit (test_sim_fused)
     _, Y = run_sampled(FusedLoop(loop, precompute=False), t, x0)
     res = simulate_compiled(cl, t, x0)
-    assert np.max(np.abs(res.outputs.T - Y)) <= TOL
+    n = len(t) if name not in STA_PRESETS else int(round(STA_COMPARE_T / DT)) + 1  # see STA_COMPARE_T
+    assert np.max(np.abs(res.outputs.T[:n] - Y[:n])) <= TOL
     q = Y[:, FusedLoop(loop).output_index("q")]
     assert np.ptp(q[:, 1]) > 0.05 and np.all(np.isfinite(Y))  # the rotor followed the circle
 
@@ -171,7 +184,7 @@ def test_preset_loop_equals_numpy_replica(compiled, name, noise):
 @pytest.mark.parametrize("name", ["proposed-sta", "proposed-adaptive"])
 def test_preset_loop_equals_input_output_response(compiled, name):
     loop, cl = compiled[name, True]
-    t = time_grid(loop, 0.2)
+    t = time_grid(loop, 0.2 if name not in STA_PRESETS else STA_COMPARE_T / 2)  # see STA_COMPARE_T
     x0 = initial_state(loop)
     ref = control.input_output_response(loop, t, U=0, X0=x0, t_eval=t)
     res = simulate_compiled(cl, t, x0)

@@ -276,8 +276,11 @@ def gain_output(t, x, u, y, g):
 def test_register_a_twin_for_a_new_kernel():
     blk = make_block(GainKernel(np.array([1.0, 0.5, 2.0])), inputs=["tau_cmd"], outputs=["tau"], name="actuator",
                      dt=DT)
+    # hand-set gains as in make_loop: the retuned defaults (issue 20; lam 116, K/phi 1.2) with the 2x actuator
+    # axis amplify the last-bit difference of NumPy's and libm's arctan2/arcsin (circle reference) to ~5e-12
+    # within 0.2 s; this test is about the registered twin (g * u, the same arithmetic), not that sensitivity
     loop = sc.closed_loop(sc.spherical_motor(dt=DT), sc.references.circle(0.3, 4.0, dt=DT),
-                          sc.controller("smc-bl", dt=DT), actuator=blk)
+                          sc.controller("smc-bl", dt=DT, **HAND_GAINS["smc-bl"]), actuator=blk)
     with pytest.raises(NotCompilable, match="GainKernel"):
         compile_loop(FusedLoop(loop))
     register_twin(GainKernel, Twin(functions=lambda k: (gain_output, None),

@@ -132,7 +132,7 @@ def tile(cos_tab, sin_tab, b0, M, n, kk0, nb, W):
 
 @_jit
 def block(E, TAU, t, k0, origin, hf, S, X, W):
-    """Samples ``k0 .. k0 + nb - 1`` of every row: ``E``, ``TAU`` ``(R, nb, C)`` (any strides), state ``S``
+    """Samples ``k0`` to ``k0 + nb - 1`` of every row: ``E``, ``TAU`` ``(R, nb, C)`` (any strides), state ``S``
     ``(R, width)``, DFT accumulators ``X`` ``(R, C, 2M)`` with the block's weights ``W`` ``(nb, 2M)``."""
     R, nb, C = E.shape
     for r in range(R):

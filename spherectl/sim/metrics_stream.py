@@ -222,7 +222,7 @@ class StreamingMetrics:
         _numba_kernels().block(E, TAU, self.t, k0 + skip, origin, hf, S, X, W)
 
     def weights(self, k, nb, out=None):
-        """DFT weights ``(nb, 2 M)`` of the samples ``k .. k + nb - 1`` (all at or after the window start).
+        """DFT weights ``(nb, 2 M)`` of the samples ``k`` to ``k + nb - 1`` (all at or after the window start).
 
         Row ``j``: ``cos(2 pi m kk / n)`` for the bins ``m``, then ``sin``, with ``kk = k + j - k0`` the
         index of the sample in the window, taken from :func:`dft_tables` (no trigonometry per call).
@@ -240,7 +240,7 @@ class StreamingMetrics:
         return W
 
     def compiled_args(self, kb, nb, tile=True):
-        """The metric arguments of a compiled pass over the samples ``kb .. kb + nb - 1`` (each row once):
+        """The metric arguments of a compiled pass over the samples ``kb`` to ``kb + nb - 1`` (each row once):
         ``(k0, origin, hf, state, X, W, cos_tab, sin_tab, b0)``; ``state`` and ``X`` are updated in place
         by the pass (:func:`spherectl.sim.metrics_kernels.block`, or the compiled loop step).
 

@@ -47,7 +47,7 @@ extensions = [
     "myst_nb",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints", "_templates"]
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints", "_templates", ".jupyter_cache", "jupyter_execute"]
 templates_path = ["_templates"]
 
 # --- autodoc / autosummary / numpydoc ---------------------------------------------------

@@ -15,7 +15,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from spherectl.motor._twin_torque import _geometry, _profile_reason, allocator_output, torque_matrix_row
+from spherectl.motor._twin_torque import (_geometry, _profile_reason, allocator_output, torque_from_currents,
+                                         torque_matrix_row)
 from spherectl.signals._twin import normal3
 from spherectl.signals.disturbance import SAMPLE_EPS
 from spherectl.sim.compiled.registry import Param, Twin
@@ -95,29 +96,10 @@ TWIN_DELAY = Twin(functions=lambda k: (delay_output, delay_update), params=lambd
 # ---------------------------------------------------------------- coil drive
 
 @numba.njit(cache=True)
-def _torque(q0, q1, q2, cur, poles, pol, coils, k_t, phi_max, Rw, K, y):
-    """``tau = E_s(q)^T K(q) cur`` into ``y[0:3]`` (the torque model's order)."""
-    C = coils.shape[0]
-    torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, Rw, K)
-    T0 = 0.0
-    T1 = 0.0
-    T2 = 0.0
-    for j in range(C):
-        T0 += K[0, j] * cur[j]
-        T1 += K[1, j] * cur[j]
-        T2 += K[2, j] * cur[j]
-    sa, ca = np.sin(q0), np.cos(q0)
-    sb, cb = np.sin(q1), np.cos(q1)
-    y[0] = T0
-    y[1] = ca * T1 + sa * T2
-    y[2] = sb * T0 + (-sa * cb) * T1 + (ca * cb) * T2
-
-
-@numba.njit(cache=True)
 def drive_output(t, x, u, y, poles, pol, coils, k_t, phi_max, Rc, Lc, Vs, Kp, Ki, i_max, rcond, substeps, on_sub,
                  dt, Rw, K, iref, eb, v, Kq, qk):
     C = coils.shape[0]
-    _torque(u[6], u[7], u[8], x[0:C], poles, pol, coils, k_t, phi_max, Rw, Kq, y)
+    torque_from_currents(u[6], u[7], u[8], x[0:C], poles, pol, coils, k_t, phi_max, Rw, Kq, y)
     qk[0] = u[6]
     qk[1] = u[7]
     qk[2] = u[8]

@@ -113,23 +113,29 @@ def torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, R, K):
 
 
 @numba.njit(cache=True)
-def torque_model_output(t, x, u, y, poles, pol, coils, k_t, phi_max, R, K):
-    """``tau = E_s(q)^T K(q) i`` of one row (``u = (i[0..C-1], q)``)."""
+def torque_from_currents(q0, q1, q2, cur, poles, pol, coils, k_t, phi_max, R, K, y):
+    """``tau = E_s(q)^T K(q) cur`` into ``y[0:3]`` (``K`` is scratch; shared with the coil drive's twin)."""
     C = coils.shape[0]
-    q0, q1, q2 = u[C], u[C + 1], u[C + 2]
     torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, R, K)
     T0 = 0.0
     T1 = 0.0
     T2 = 0.0
     for j in range(C):
-        T0 += K[0, j] * u[j]
-        T1 += K[1, j] * u[j]
-        T2 += K[2, j] * u[j]
+        T0 += K[0, j] * cur[j]
+        T1 += K[1, j] * cur[j]
+        T2 += K[2, j] * cur[j]
     sa, ca = np.sin(q0), np.cos(q0)
     sb, cb = np.sin(q1), np.cos(q1)
     y[0] = T0
     y[1] = ca * T1 + sa * T2
     y[2] = sb * T0 + (-sa * cb) * T1 + (ca * cb) * T2
+
+
+@numba.njit(cache=True)
+def torque_model_output(t, x, u, y, poles, pol, coils, k_t, phi_max, R, K):
+    """``tau = E_s(q)^T K(q) i`` of one row (``u = (i[0..C-1], q)``)."""
+    C = coils.shape[0]
+    torque_from_currents(u[C], u[C + 1], u[C + 2], u[0:C], poles, pol, coils, k_t, phi_max, R, K, y)
 
 
 @numba.njit(cache=True)

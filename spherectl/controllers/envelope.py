@@ -274,6 +274,30 @@ class Envelope:
             self._cache[key] = _box_max(self.q_max, self.qdot_max, self.qddot_max, lo - c0, hi - c0, n_beta)
         return self._cache[key].copy()
 
+    def inertia_floor(self, n_beta=181):
+        """Smallest eigenvalue of the inertia matrix ``H(q)`` (kg m^2) over the envelope's ``beta`` range and
+        inertia box: the inertia a sampled velocity feedback must not out-damp (``D dt < 2 lambda_min(H)``).
+
+        ``H`` has the eigenvalue ``Ia`` and those of ``[[Ia c^2 + Ip s^2, Ip s], [Ip s, Ip]]``
+        (``c, s = cos beta, sin beta``), whose smaller one is ``(t - sqrt(t^2 - 4 Ia Ip c^2)) / 2``,
+        ``t = Ia c^2 + Ip s^2 + Ip``; it falls as ``beta`` grows and with both inertias.
+
+        Examples
+        --------
+        >>> env = Envelope.from_limits(0.0, 1.0, 1.0)      # beta = 0 only: H = diag(Ia, Ia, Ip)
+        >>> bool(env.inertia_floor() == min(env.nominal.Ia, env.nominal.Ip))
+        True
+        """
+        beta = np.linspace(0.0, float(self.q_max[1]), int(n_beta))
+        c2, s2 = np.cos(beta) ** 2, np.sin(beta) ** 2
+        best = np.inf
+        for Ia in self.Ia_range:
+            for Ip in self.Ip_range:
+                t = Ia * c2 + Ip * s2 + Ip
+                lo = 2 * Ia * Ip * c2 / (t + np.sqrt(np.maximum(t * t - 4 * Ia * Ip * c2, 0.0)))  # stable form
+                best = min(best, float(lo.min()), Ia)
+        return best
+
     def tau_max(self, margin=1.0):
         """The fuzzy compensators' output edge: ``margin`` times the largest axis' :meth:`torque_bound`, (3,)."""
         return np.full(3, check_positive(margin, "margin") * float(self.torque_bound().max()))

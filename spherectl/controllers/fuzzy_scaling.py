@@ -25,7 +25,9 @@ import numpy as np
 
 from .._validation import as_vec3, check_positive
 
-__all__ = ["FuzzyScaling", "fuzzy_scaling", "reference_torque_bound", "fis_ranges", "DESIGN_REFERENCE", "FUZZY_E_MAX"]
+__all__ = ["FuzzyScaling", "fuzzy_scaling", "reference_torque_bound", "fis_ranges", "fis_slope", "sampling_damping_limit",
+           "sampling_stiffness_limit", "SAMPLING_OMEGA_DT",
+           "DESIGN_REFERENCE", "FUZZY_E_MAX", "SAMPLING_DAMPING_FRACTION"]
 
 from .envelope import FUZZY_E_MAX  # noqa: E402  (the default tracking-error envelope, rad; defined with Envelope)
 
@@ -42,6 +44,77 @@ def fis_ranges(fis):
         raise TypeError("fis must be a two-input spherectl.fuzzy FIS (or lookup) with input_ranges "
                         "and output_range, callable as fis(e, edot)") from None
     return max(abs(e_lo), abs(e_hi)), max(abs(d_lo), abs(d_hi)), max(abs(o_lo), abs(o_hi))
+
+
+#: Fraction of the sampled velocity loop's stability limit ``D dt < 2 lambda_min(H)`` that the fuzzy
+#: compensators' damping may use (:func:`sampling_damping_limit`).
+SAMPLING_DAMPING_FRACTION = 0.5
+#: Natural frequency of the fuzzy compensators' stiffness on the envelope's smallest inertia, in radians
+#: per sample (:func:`sampling_stiffness_limit`).
+SAMPLING_OMEGA_DT = 0.25
+
+
+def fis_slope(fis, delta=0.01):
+    """Largest normalised slope of a two-input FIS at the origin, along either input.
+
+    ``(FIS(delta u, 0) - FIS(-delta u, 0)) / (2 delta o_u)`` (and the same along ``edot``), with ``u``
+    and ``o_u`` the input and output half-universes: 1 for ``sat(e_n + edot_n)``; the paper's Table 1
+    with centroid defuzzification gives 1.44. Near the origin the compensator's damping is
+    ``fis_slope * tau_max / edot_max`` and its stiffness ``fis_slope * tau_max / e_max``.
+
+    Examples
+    --------
+    >>> from spherectl.fuzzy import paper_fis
+    >>> round(fis_slope(paper_fis()), 3)
+    1.443
+    """
+    e_u, d_u, o_u = fis_ranges(fis)
+    de = (float(fis(delta * e_u, 0.0)) - float(fis(-delta * e_u, 0.0))) / (2 * delta * o_u)
+    dd = (float(fis(0.0, delta * d_u)) - float(fis(0.0, -delta * d_u))) / (2 * delta * o_u)
+    return max(abs(de), abs(dd))
+
+
+def sampling_stiffness_limit(envelope, dt, omega_dt=SAMPLING_OMEGA_DT):
+    """Largest position-feedback gain ``K`` (N m/rad) for a loop sampled every ``dt`` over the envelope.
+
+    ``K = (omega_dt / dt)^2 lambda_min``: the undamped natural frequency ``sqrt(K / H)`` on the
+    envelope's smallest inertia (:meth:`~spherectl.Envelope.inertia_floor`) stays at ``omega_dt``
+    radians per sample (0.25: a twenty-fifth of the sample rate), where the hold's phase lag
+    ``omega dt / 2`` is 7 deg. ``inf`` for a continuous loop.
+
+    Examples
+    --------
+    >>> from spherectl.controllers import Envelope
+    >>> env = Envelope.default()
+    >>> k = sampling_stiffness_limit(env, 1e-3)
+    >>> round(float((k / env.inertia_floor()) ** 0.5 * 1e-3), 6)
+    0.25
+    """
+    dt = float(dt)
+    if not dt > 0:
+        return float("inf")
+    return (check_positive(omega_dt, "omega_dt") / dt) ** 2 * envelope.inertia_floor()
+
+
+def sampling_damping_limit(envelope, dt, fraction=SAMPLING_DAMPING_FRACTION):
+    """Largest velocity-feedback gain ``D`` (N m s/rad) a loop sampled every ``dt`` holds over the envelope.
+
+    A torque ``-D qdot`` held over a sample on an inertia ``H`` is stable for ``D dt < 2 H`` (the sampled
+    damper ``v[k+1] = (1 - D dt / H) v[k]``); the limit is ``fraction * 2 * lambda_min / dt`` with
+    ``lambda_min`` the envelope's :meth:`~spherectl.Envelope.inertia_floor`. ``inf`` for a continuous
+    loop (``dt`` 0).
+
+    Examples
+    --------
+    >>> from spherectl.controllers import Envelope
+    >>> env = Envelope.default()
+    >>> round(sampling_damping_limit(env, 1e-3) / (env.inertia_floor() / 1e-3), 6)   # 0.5 * 2
+    1.0
+    """
+    dt = float(dt)
+    if not dt > 0:
+        return float("inf")
+    return check_positive(fraction, "fraction") * 2.0 * envelope.inertia_floor() / dt
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,7 +210,7 @@ def reference_torque_bound(reference=None, params=None, *, margin=1.0, per_axis=
 
 
 def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, reference=None, params=None,
-                  margin=1.0, envelope=None):
+                  margin=1.0, envelope=None, stiffness_max=None, damping_max=None):
     """Scaling gains of a fuzzy compensator from its design envelope.
 
     Parameters
@@ -161,6 +234,16 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
         See :func:`reference_torque_bound`.
     envelope : Envelope, optional
         The design envelope (motion and plant box) the output edge is read from.
+    stiffness_max : float, optional
+        Largest stiffness (N m/rad) the FIS may have near the origin (the presets pass
+        :func:`sampling_stiffness_limit`): ``e_max`` becomes ``max(e_max, fis_slope * tau_max /
+        stiffness_max)``, so a larger output edge widens the error universe instead of stiffening
+        the loop past what its sample rate holds.
+    damping_max : float, optional
+        Largest damping (N m s/rad) the FIS may add near the origin (the presets pass
+        :func:`sampling_damping_limit` less their ``Kv``). When ``edot_max`` is not given it becomes
+        ``max(lam * e_max, fis_slope * tau_max / damping_max)``: the rate universe widens until the
+        damping ``fis_slope * tau_max / edot_max`` is within the limit.
 
     Returns
     -------
@@ -179,17 +262,24 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
         fis = paper_fis()
     e_u, d_u, o_u = fis_ranges(fis)
     e_max = as_vec3(e_max, "e_max", positive=True)
-    if edot_max is None:
-        if lam is None:
-            raise ValueError("give edot_max or lam (edot_max defaults to lam * e_max)")
-        edot_max = as_vec3(lam, "lam", positive=True) * e_max
-    edot_max = as_vec3(edot_max, "edot_max", positive=True)
+    if edot_max is None and lam is None:
+        raise ValueError("give edot_max or lam (edot_max defaults to lam * e_max)")
+    if edot_max is not None:
+        edot_max = as_vec3(edot_max, "edot_max", positive=True)
+        damping_max = None  # a given edot_max is the user's choice
     if tau_max is None and envelope is not None:
         tau_max, source = envelope.tau_max(margin), "envelope"
     elif tau_max is None:
         tau_max, source = reference_torque_bound(reference, params, margin=margin), "reference"
     else:
         tau_max, source = as_vec3(tau_max, "tau_max", positive=True), "user"
+    slope = fis_slope(fis) if (stiffness_max is not None or damping_max is not None) else 1.0
+    if stiffness_max is not None:
+        e_max = np.maximum(e_max, slope * tau_max / check_positive(stiffness_max, "stiffness_max"))
+    if edot_max is None:
+        edot_max = as_vec3(lam, "lam", positive=True) * e_max
+    if damping_max is not None:
+        edot_max = np.maximum(edot_max, slope * tau_max / check_positive(damping_max, "damping_max"))
     with np.errstate(over="ignore"):
         k_e, k_d, k_u = e_u / e_max, d_u / edot_max, tau_max / o_u
     for name, k, arg in (("k_e", k_e, e_max), ("k_d", k_d, edot_max), ("k_u", k_u, tau_max)):

@@ -36,6 +36,8 @@ if TYPE_CHECKING:  # annotations only (not imported at run time)
     from ..motor.params import MotorParams
 
 import dataclasses
+
+import numpy as np
 import functools
 import numbers
 import warnings
@@ -47,7 +49,7 @@ from .._validation import as_vec3, check_positive
 from .common import DEFAULT_LAM
 from .fuzzy_equivalent import fuzzy_equivalent
 from .envelope import Envelope
-from .fuzzy_scaling import fuzzy_scaling
+from .fuzzy_scaling import fuzzy_scaling, sampling_damping_limit, sampling_stiffness_limit
 from .junctions import torque_sum
 from .model_based import computed_torque, model_equivalent
 from .pid import pid
@@ -66,7 +68,7 @@ DEFAULT_GAINS = {
     "proposed": {"lam": DEFAULT_LAM, "K": 0.0001, "Kv": 0.02, "law": "sign", "phi": 0.05, "tau_f": 0.1,
                  "e_max": None, "edot_max": None, "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured",
                  "switch_edot": "filtered"},
-    "proposed-adaptive": {"lam": DEFAULT_LAM, "gamma": 16.0, "theta_bound": 3.0, "leakage": 0.0, "dead_zone": 0.0,
+    "proposed-adaptive": {"lam": DEFAULT_LAM, "gamma": 16.0, "theta_bound": 3.0, "leakage": 0.1, "dead_zone": 0.0,
                           "K0": 0.0002, "phi0": 0.05, "gamma_s": 0.2, "n_mf": 7, "S_max": 0.05, "Kv": 0.2,
                           "theta_bounds": None, "tau_f": 0.1, "e_max": None, "edot_max": None,
                           "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured", "switch_edot": "measured"},
@@ -129,12 +131,27 @@ def _fis(g):
     return _PAPER_FIS[0]
 
 
-def _scaling(g, nominal):
-    """The FIS scalings of a fuzzy preset from its envelope (``g["envelope"]``) and gains."""
+def _scaling(g, nominal, dt):
+    """The FIS scalings of a fuzzy preset from its envelope (``g["envelope"]``) and gains.
+
+    Sampled (``dt > 0``), the FIS's stiffness and damping near the origin stay within what the sample
+    rate holds on the envelope's smallest inertia: unless ``e_max`` is given, it widens until the
+    stiffness is within :func:`~spherectl.controllers.fuzzy_scaling.sampling_stiffness_limit`; unless
+    ``edot_max`` is given, it widens past ``lam * e_max`` until the damping plus the switching part's
+    ``Kv`` is within :func:`~spherectl.controllers.fuzzy_scaling.sampling_damping_limit`.
+    """
     env = g["envelope"]
     e_max = env.e_max if g["e_max"] is None else g["e_max"]
+    d_lim = sampling_damping_limit(env, 0.0 if dt is True else dt)
+    kv = float(np.max(g.get("Kv", 0.0)))
+    if kv >= d_lim:
+        raise ValueError(f"Kv={kv:.4g} N m s/rad alone reaches the sampled loop's damping limit {d_lim:.4g} "
+                         f"(0.5 * 2 * lambda_min(H) / dt over the envelope); lower Kv or the sample time")
+    k_lim = sampling_stiffness_limit(env, 0.0 if dt is True else dt) if g["e_max"] is None else np.inf
     return fuzzy_scaling(_fis(g), e_max=e_max, edot_max=g["edot_max"], lam=g["lam"], tau_max=g["tau_max"],
-                         envelope=env, margin=check_positive(g["tau_margin"], "tau_margin"))
+                         envelope=env, margin=check_positive(g["tau_margin"], "tau_margin"),
+                         stiffness_max=None if not np.isfinite(k_lim) else k_lim,
+                         damping_max=None if not np.isfinite(d_lim) else d_lim - kv)
 
 
 def _proposed(g, nominal, dt):
@@ -145,7 +162,7 @@ def _proposed(g, nominal, dt):
     derivative instead), scaled by :func:`fuzzy_scaling`; the switching term acts on
     ``S_f = edot_f + lam e`` with ``edot_f = s/(tau_f s + 1) e`` (eq. (36); ``switch_edot="measured"`` uses S).
     """
-    sc = _scaling(g, nominal)
+    sc = _scaling(g, nominal, dt)
     eq = fuzzy_equivalent(_fis(g), scaling=sc, edot=_edot_signal(g, "fis_edot"), dt=dt)
     sw_in = "S_f" if _edot_signal(g, "switch_edot") == "edot_f" else "S"
     sw = modified_pd_switching(g["K"], g["Kv"], law=g["law"], phi=g["phi"], input=sw_in, dt=dt)
@@ -161,7 +178,7 @@ def _proposed_adaptive(g, nominal, dt):
     :func:`~spherectl.controllers.adaptive_switching`); ``Kv S`` is the ``lambda S`` of eq. (45). Every part
     uses the measured ``S = (qd_dot - qdot) + lam e``, the surface the Lyapunov proof (43)-(58) assumes.
     """
-    sc = _scaling(g, nominal)
+    sc = _scaling(g, nominal, dt)
     eq = adaptive_fuzzy_equivalent(_fis(g), scaling=sc, gamma=g["gamma"], theta_bound=g["theta_bound"],
                                    leakage=g["leakage"], dead_zone=g["dead_zone"], edot=_edot_signal(g, "fis_edot"),
                                    dt=dt)
@@ -195,7 +212,7 @@ def _sta(g, nominal, dt):
 def _proposed_sta(g, nominal, dt):
     """The fuzzy equivalent of ``proposed`` (Table-1 FIS on ``e`` and the measured ``edot``, scaled by
     :func:`fuzzy_scaling`) + super-twisting on the measured ``S`` (+ ``Kv S``)."""
-    eq = fuzzy_equivalent(_fis(g), scaling=_scaling(g, nominal), edot=_edot_signal(g, "fis_edot"), dt=dt)
+    eq = fuzzy_equivalent(_fis(g), scaling=_scaling(g, nominal, dt), edot=_edot_signal(g, "fis_edot"), dt=dt)
     sw = super_twisting(g["k1"], g["k2"], Kv=g["Kv"], dt=dt)
     return [*_error_blocks({**g, "switch_edot": "measured"}, dt), eq, sw, torque_sum(dt=dt)]
 

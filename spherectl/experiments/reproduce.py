@@ -422,8 +422,8 @@ def _tuned_section(table, markdown):
             f"same budget, seed and training set ({prov.get('budget', '?')} candidates, seed {prov.get('seed', '?')}): "
             "`family_training_sets`, 16 scenarios of 6 s over four reference families (circles, Lissajous paths, "
             "smoothed steps, random per-axis sines) and plants drawn inside the default envelope's box (inertias "
-            "+-30 %, viscous friction, centre-of-mass offset with gravity), half with the 40 % noise, a quarter "
-            "10 deg off. `default`: the hand-set gains of 0.1 (`HAND_GAINS`); held-out (`family_heldout_sets`): "
+            "+-30 %, viscous friction, centre-of-mass offset with gravity), half with the 40 % noise, half "
+            "starting 10 or 25 deg off. `default`: the hand-set gains of 0.1 (`HAND_GAINS`); held-out (`family_heldout_sets`): "
             "three reference families training never uses (figure-eight, circle with spin, nodding), on the 8 "
             "full-friction corners of the box and the nominal plant, clean and noisy, from the reference and from 8 and 20 deg "
             "off. Objective: mean + CVaR_0.8 over scenarios of RMS tracking error (deg) + 0.01 x torque total "
@@ -451,7 +451,8 @@ def _family_section(ft, fmd, st, smd):
     """Report sections: held-out RMS by reference family (mean and worst case) and the fuzzy parts' shares."""
     s = ("\n## Held-out comparison by reference family (issue 20)\n\n"
          "Tuned gains; every family has 6 sets (clean and noisy, from 0, 8 and 20 deg off) of 9 plants (nominal and the 8 full-friction corners of the box). A run "
-         "*loses the reference* if its RMS error exceeds 1 deg or its max error over the metric window 2 deg.\n\n"
+         "*loses the reference* if its RMS error over the metric window (from 2 s) exceeds 1 deg, or its max error "
+         "there exceeds the larger of 2 deg and its initial error.\n\n"
          + fmd + "\n\n![held-out RMS by family](heldout_by_family.png)\n")
     if st is not None:
         s += ("\n## The fuzzy part's share of the needed torque, clean held-out runs (issue 20)\n\n"

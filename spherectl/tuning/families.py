@@ -18,8 +18,8 @@ Training (:func:`family_training_sets`, 16 scenarios of 6 s, metrics from 2 s):
   frequency (0.08-0.3 Hz) and phase (seeded);
 
 each family with plants drawn uniformly inside the box, half of them with
-the 40 % noise (seeds ``1000..``), and a quarter of all scenarios starting
-10 deg off the reference on every axis (signs vary).
+the 40 % noise (seeds ``1000..``), and half of all scenarios starting off the
+reference on every axis (a quarter 10 deg off, a quarter 25 deg off; signs vary).
 
 Held-out (:func:`family_heldout_sets`):
 
@@ -45,6 +45,9 @@ __all__ = ["TRAINING_FAMILIES", "HELDOUT_FAMILIES", "HELDOUT_OFFSETS_DEG", "fami
 
 TRAINING_FAMILIES = ("circle", "lissajous", "step", "random-sines")
 HELDOUT_FAMILIES = ("figure-eight", "spin-circle", "nodding")
+#: Initial errors of the training scenarios by ``(k + j) % 4`` (deg, every axis): half start off the
+#: reference, at 10 or 25 deg (the held-out sets start at 8 and 20 deg).
+TRAIN_OFFSETS_DEG = (0.0, 10.0, 0.0, 25.0)
 #: Initial errors of the held-out sets (deg, every axis, signs alternating).
 HELDOUT_OFFSETS_DEG = (0.0, 8.0, 20.0)
 
@@ -105,7 +108,7 @@ def family_training_sets(*, T=6.0, t_start=2.0, seed=100, envelope=None):
         plants = draw_plants(n, seed + 17 * k + 1, envelope)
         for j in range(n):
             noisy = (k + j) % 2 == 0
-            off = _offset(10.0, k) if (k + j) % 4 == 1 else (0.0, 0.0, 0.0)
+            off = _offset(TRAIN_OFFSETS_DEG[(k + j) % 4], k)
             name = f"train-{fam}-{i}-{j}"
             sets[name] = EvalSet(name, r, (plants[j],), (seed_no,), power if noisy else None, T=T,
                                      t_start=t_start, initial_offset_deg=off, family=fam)

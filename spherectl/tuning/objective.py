@@ -94,17 +94,31 @@ class ITAEObjective:
 
 #: Losing the reference (a run that is then a failure): RMS of ``||e||`` above this (deg) ...
 LOST_RMS_DEG = 1.0
-#: ... or ``max ||e||`` over the metric window above this (deg).
+#: ... or ``max ||e||`` over the metric window above the larger of this (deg) and the initial error.
 LOST_MAX_DEG = 2.0
 
 
 def lost_reference(metrics):
-    """``(n_candidates, n_scenarios)`` bool: the run lost the reference (RMS ``||e||`` > 1 deg or
-    ``max ||e||`` > 2 deg over the metric window), or failed."""
+    """``(n_candidates, n_scenarios)`` bool: the run lost the reference, or failed.
+
+    Losing it (issue 20's definition) means RMS ``||e||`` over the metric window above
+    :data:`LOST_RMS_DEG` (1 deg), or ``max ||e||`` over the window above the larger of
+    :data:`LOST_MAX_DEG` (2 deg) and the run's initial error ``||e(0)||`` (metric ``e0_deg``, which
+    :func:`~spherectl.tuning.evaluate_sets` adds from each set's ``initial_offset_deg``; 0 if absent).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = {"e_rms_total": np.radians([[0.5, 0.5, 1.5]]), "e_max_total": np.radians([[3.0, 3.0, 1.0]]),
+    ...      "e0_deg": np.array([[0.0, 20.0, 0.0]]), "ok": np.ones((1, 3), bool)}
+    >>> lost_reference(m).tolist()   # 3 deg after a 20 deg start is not lost; RMS 1.5 deg is
+    [[True, False, True]]
+    """
     with np.errstate(invalid="ignore"):
         rms = np.degrees(np.asarray(metrics["e_rms_total"], float))
         mx = np.degrees(np.asarray(metrics["e_max_total"], float))
-        lost = ~(rms <= LOST_RMS_DEG) | ~(mx <= LOST_MAX_DEG)
+        e0 = np.asarray(metrics.get("e0_deg", 0.0), float)
+        lost = ~(rms <= LOST_RMS_DEG) | ~(mx <= np.maximum(LOST_MAX_DEG, e0))
     return lost | ~np.asarray(metrics["ok"], bool)
 
 
@@ -161,4 +175,5 @@ class RobustObjective:
     def describe(self):
         return (f"mean + {self.cvar_weight} x CVaR_{self.alpha} over scenarios of [RMS ||e|| (deg, t >= t_start) + "
                 f"{self.tv_weight} x torque total-variation rate summed over axes (N m/s)]; a failed run or one that "
-                f"loses the reference (RMS > {LOST_RMS_DEG} deg or max > {LOST_MAX_DEG} deg) -> {self.penalty}")
+                f"loses the reference (RMS > {LOST_RMS_DEG} deg or max > the larger of {LOST_MAX_DEG} deg and the "
+                f"initial error) -> {self.penalty}")

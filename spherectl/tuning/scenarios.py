@@ -436,6 +436,8 @@ def _evaluate_group(preset, candidates, named_sets, client, chunk_size, hf):
     for name, sset in named_sets:
         stop = start + len(sset)
         out[name] = {k: v[:, start:stop] for k, v in full.items()}
+        # the initial error ||e(0)|| (deg) of every run, for lost_reference's max rule
+        out[name]["e0_deg"] = np.full((P, len(sset)), float(np.linalg.norm(sset.initial_offset_deg)))
         start = stop
     return out
 

@@ -37,7 +37,8 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE"]
+__all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE",
+           "RULE_MIN_PM", "RULE_MIN_GM_UP"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +66,6 @@ class Bound:
 
 
 _LAM = Bound(2.0, 200.0, True)
-_KV = Bound(1e-3, 1.0, True)
 _MARGIN = Bound(1.0, 10.0, True)
 
 #: Largest ratio of the switching part's linear stiffness ``Kv lam`` to the FIS's ``tau_max / e_max`` that the
@@ -79,6 +79,7 @@ RESIDUAL_SHARE = 0.01
 def envelope_bounds(preset, envelope=None):
     """The search bounds of ``preset`` read off the design envelope (module docstring), ``{gain: Bound}``."""
     from ..controllers import Envelope
+    from ..controllers.fuzzy_scaling import sampling_damping_limit
     from ..controllers.super_twisting import sta_gains
 
     env = Envelope.default() if envelope is None else envelope
@@ -87,6 +88,8 @@ def envelope_bounds(preset, envelope=None):
     w_env = float(np.max(env.qddot_max / np.maximum(env.qdot_max, 1e-12)))  # the envelope's fastest frequency
     k1f, k2f = sta_gains(dtau * w_env / env.nominal.Ia, inertia=env.nominal.Ia)
     cap = RESIDUAL_SHARE * tau                      # the fuzzy presets' switching amplitude ceiling
+    # Kv: at most half the sampled loop's damping limit at 1 kHz (the FIS takes the rest, presets._scaling)
+    _KV = Bound(1e-3, 0.5 * sampling_damping_limit(env, 1e-3), True)
     b = {
         "smc": {"lam": _LAM, "K": Bound(dtau, 0.05, True)},
         "smc-bl": {"lam": _LAM, "K": Bound(dtau, 0.05, True), "phi": Bound(1e-3, 1.0, True)},
@@ -113,20 +116,31 @@ PRESET_BOUNDS = envelope_bounds(None)
 FUZZY_PRESETS = ("proposed", "proposed-adaptive", "proposed-sta")
 
 
-def design_rule(preset, gains, envelope=None):
-    """Whether a fuzzy preset's gains keep the switching part's linear term below the fuzzy part's.
+#: Loop margins the design rule asks of a fuzzy preset's smooth part (sampled at 1 kHz, broken at the plant
+#: input, :func:`spherectl.analysis.linear.preset_margins`): phase margin (deg) and upward gain margin.
+RULE_MIN_PM = 45.0
+RULE_MIN_GM_UP = 2.0
 
-    The FIS acts near the origin like a PD of stiffness ``tau_max / e_max``
-    (:mod:`spherectl.controllers.fuzzy_scaling`); the ``Kv S`` term adds
-    ``Kv lam``. The rule asks ``Kv lam <= SWITCHING_SHARE * tau_max / e_max``
-    (a twentieth), so that the fuzzy part, not the switching part, supplies the
-    equivalent torque. Other presets: always True.
+
+def design_rule(preset, gains, envelope=None, *, margins=True):
+    """Whether a fuzzy preset's gains make a design the rule allows (other presets: always True).
+
+    Two conditions:
+
+    * the switching part's linear term stays below the fuzzy part's: the FIS acts near the origin
+      like a PD of stiffness ``tau_max / e_max`` (:mod:`spherectl.controllers.fuzzy_scaling`); the
+      ``Kv S`` term adds ``Kv lam``; the rule asks ``Kv lam <= SWITCHING_SHARE * tau_max / e_max``
+      (a twentieth), so that the fuzzy part, not the switching part, supplies the equivalent torque;
+    * (``margins``) the smooth part of the sampled loop (1 kHz) at the default analysis orientations
+      has a phase margin of at least :data:`RULE_MIN_PM`, an upward gain margin of at least
+      :data:`RULE_MIN_GM_UP` and no closed-loop pole outside the unit circle
+      (:func:`spherectl.analysis.linear.preset_margins`).
 
     Examples
     --------
     >>> design_rule("proposed", {"Kv": 0.02, "lam": 50.0, "tau_margin": 1.0})
     True
-    >>> design_rule("proposed-sta", {"Kv": 0.9, "lam": 93.0, "tau_margin": 1.0})
+    >>> design_rule("proposed-sta", {"Kv": 0.9, "lam": 93.0, "tau_margin": 1.0}, margins=False)
     False
     """
     if preset not in FUZZY_PRESETS:
@@ -137,7 +151,17 @@ def design_rule(preset, gains, envelope=None):
     g = {**DEFAULT_GAINS[preset], **gains}
     e_max = float(np.max(env.e_max if g.get("e_max") is None else g["e_max"]))
     tau_max = g["tau_max"] if g.get("tau_max") is not None else float(env.tau_max(g.get("tau_margin", 1.0))[0])
-    return bool(float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * float(np.max(tau_max)) / e_max)
+    if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * float(np.max(tau_max)) / e_max:
+        return False
+    if not margins:
+        return True
+    from ..analysis.linear import preset_margins
+
+    try:
+        m = preset_margins(preset, dt=1e-3, envelope=env, **gains)
+    except ValueError:  # e.g. Kv alone past the sampled loop's damping limit
+        return False
+    return bool(m["min_pm"] >= RULE_MIN_PM and m["min_gm_up"] >= RULE_MIN_GM_UP and m["max_radius"] <= 1.0 + 1e-9)
 
 
 def _as_bound(name, v):

@@ -280,7 +280,7 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
         Training scenarios, pooled (default
         :func:`~spherectl.tuning.family_training_sets`: 16 scenarios of 6 s
         over four reference families, plants over the envelope's box, half
-        with the 40 % noise, a quarter starting 10 deg off).
+        with the 40 % noise, half starting 10 or 25 deg off).
     objective : callable, optional
         ``objective(metrics) -> (n_candidates,)`` (see
         :mod:`spherectl.tuning.objective`); default

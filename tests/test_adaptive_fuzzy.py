@@ -195,12 +195,8 @@ def test_adaptive_compensator_learns_the_true_inverse_dynamics(scale):
     assert np.degrees(rms(t[last], signal(resp, "e")[last], axis_total=True)) <= 0.005
 
 
-# Known defect, open under issue 20 (found at this round's merge): inside the envelope's wider projection bound
-# (3 x 0.012 N m) the 147 consequents random-walk under noise (RMS per 10 s: 1.5e-5 ... 1.5e-4); the old
-# narrower bound hid it. Leakage 0.1 1/s fixes it (late/early 0.91) but changes the shipped preset and its
-# results, so it waits for the next retune. Strict: it must fail now.
-@pytest.mark.xfail(strict=True, reason="issue 20 open: proposed-adaptive drifts under noise inside the envelope's "
-                   "projection bound (fix: default leakage, with a retune)")
+# Inside the envelope's projection bound (3 x 0.012 N m) the 147 consequents random-walked under noise without
+# leakage (RMS per 10 s: 1.5e-5 ... 1.5e-4); the default leakage 0.1 1/s (round 3 of issue 20) holds them.
 @pytest.mark.slow
 def test_adaptive_theta_stays_in_bounds_and_tracking_bounded_under_noise_for_60_s():
     t = np.arange(0, PERIOD, DT)

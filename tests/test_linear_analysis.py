@@ -104,14 +104,10 @@ def test_fuzzy_plane_recovers_an_exact_plane_and_smooth_part_is_linearisable():
     assert sm.block("switching").kernel.law == "sat"
 
 
-# Known defect, open under issue 20 (found at this round's merge): the envelope-based output edge (0.0120 N m,
-# was 2x the circle's 0.0028 N m) with e_max = 0.5 mrad makes the hand-set fuzzy damping ~tau_max/edot_max
-# 4.3x stiffer; at 1 kHz a damping D is stable only while D dt < 2 lambda_min(H(q)), and lambda_min(H) falls
-# with the tilt: the pole at z = -1.80 / -3.25 appears at beta = 0.9 rad. The design rule must cap the fuzzy
-# damping at what the sample time allows (edot_max >= tau_max / D_max), then retune. Strict: it must fail now.
-@pytest.mark.xfail(strict=True, reason="issue 20 open: the envelope design rule does not cap the fuzzy damping "
-                   "at the sampling limit (unstable linearised pole at beta = 0.9 rad)")
-@pytest.mark.parametrize("name", ["proposed", "proposed-adaptive"])
+# With the envelope's output edge the hand-set scaling was 4.3x too stiff for 1 kHz (a pole at z = -1.80 at
+# beta = 0.9 rad); the presets now cap the FIS's stiffness and damping at what the sample time holds on the
+# envelope's smallest inertia, and the tuner's design rule asks these margins of every candidate (issue 20).
+@pytest.mark.parametrize("name", ["proposed", "proposed-adaptive", "proposed-sta"])
 def test_fuzzy_presets_smooth_parts_have_sane_margins(name):
     from spherectl.analysis.linear import preset_margins
 

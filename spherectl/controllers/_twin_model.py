@@ -64,7 +64,7 @@ def _zeta(s, S_max, XS, SA, SB, JX, JV, mu):
 
 
 @numba.njit(cache=True)
-def adaptive_output(t, x, u, y, S_max, gamma, Kv, lo, hi, dt, XS, SA, SB, JX, JV, mu):
+def adaptive_output(t, x, u, y, S_max, gamma, Kv, theta0, sigma, lo, hi, dt, XS, SA, SB, JX, JV, mu):
     M = XS.shape[0]
     for j in range(3):
         _zeta(u[j], S_max[j], XS, SA, SB, JX, JV, mu)
@@ -75,13 +75,14 @@ def adaptive_output(t, x, u, y, S_max, gamma, Kv, lo, hi, dt, XS, SA, SB, JX, JV
 
 
 @numba.njit(cache=True)
-def adaptive_update(t, x, u, xn, S_max, gamma, Kv, lo, hi, dt, XS, SA, SB, JX, JV, mu):
+def adaptive_update(t, x, u, xn, S_max, gamma, Kv, theta0, sigma, lo, hi, dt, XS, SA, SB, JX, JV, mu):
     M = XS.shape[0]
     for j in range(3):
         _zeta(u[j], S_max[j], XS, SA, SB, JX, JV, mu)
         g = gamma[j] * u[j]
         for m in range(M):
-            v = x[j * M + m] + dt * (g * mu[m])
+            th = x[j * M + m]
+            v = th + dt * (g * mu[m] - sigma[j] * (th - theta0[j, m]))
             xn[j * M + m] = min(max(v, lo), hi)
     return False
 
@@ -121,7 +122,9 @@ def _adaptive_supported(k):
 
 def _adaptive_params(k, n):
     tabs = _pwl_tables(k.mfs)
+    M = len(k.mfs)
     return ([Param(k.S_max, tail=(3,)), Param(k.gamma, tail=(3,)), Param(k.Kv, tail=(3,)),
+             Param(k.theta0, tail=(3, M)), Param(k.sigma, tail=(3,)),
              Param(float(k.theta_min)), Param(float(k.theta_max)), Param(float(k.dt))]
             + [Param.static(a) for a in tabs] + [Param.scratch((len(k.mfs),))])
 

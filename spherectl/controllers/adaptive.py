@@ -4,14 +4,17 @@ Per axis ``j``, ``M`` membership functions on ``S_j`` give normalised
 firing strengths ``zeta_j(S_j)`` (they sum to one); the switching torque is
 
     tau_sw_j = theta_j^T zeta_j(S_j) + Kv_j S_j,
-    theta_j' = gamma_j S_j zeta_j(S_j)          (continuous; forward Euler when sampled)
+    theta_j' = gamma_j S_j zeta_j(S_j) - sigma_j (theta_j - theta0_j)   (continuous; forward Euler when sampled)
 
 with optional projection of each ``theta`` onto ``[theta_min, theta_max]``.
 With ``V = 1/2 S^T H S + sum_j |theta_j - theta_j*|^2 / (2 gamma_j)`` and
 ``e = q_d - q`` this update cancels the parameter-error term of ``Vdot``
 (the paper's Lyapunov argument), so ``V`` does not increase once the ideal
 ``theta*`` dominates the uncertainty. The initial ``theta`` is set so that
-``theta^T zeta(S) = K0 sat(S / phi0)`` at the membership peaks.
+``theta^T zeta(S) = K0 sat(S / phi0)`` at the membership peaks. The
+leakage ``sigma >= 0`` (sigma-modification, default 0: the paper's law) pulls
+``theta`` back to that initial map, so a charge taken up while the loop
+reaches the surface does not stay once it slides.
 """
 from __future__ import annotations
 
@@ -37,6 +40,7 @@ class AdaptiveSwitchingKernel(Kernel):
     gamma: np.ndarray = param(axis=True, rule="nonnegative", doc="adaptation rate")
     Kv: np.ndarray = param(axis=True, rule="nonnegative", doc="linear gain (N m s/rad)")
     theta0: np.ndarray = param(rule="finite", table=True, doc="(3, M) initial consequents (N m)")
+    sigma: np.ndarray = param(axis=True, rule="nonnegative", doc="leakage towards theta0 (1/s)")
     theta_min: float = param(default=-np.inf, doc="projection lower bound (N m)")
     theta_max: float = param(default=np.inf, doc="projection upper bound (N m)")
     dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
@@ -63,7 +67,7 @@ class AdaptiveSwitchingKernel(Kernel):
 
     def update(self, t, x, u):
         th = self._theta(x)
-        rate = (self.gamma * u)[..., None] * self.zeta(u)
+        rate = (self.gamma * u)[..., None] * self.zeta(u) - self.sigma[..., None] * (th - self.theta0)
         if self.dt:
             new = np.clip(th + self.dt * rate, self.theta_min, self.theta_max)
             return new.reshape(x.shape)
@@ -73,7 +77,7 @@ class AdaptiveSwitchingKernel(Kernel):
 
 
 def adaptive_switching(K0=0.005, phi0=0.05, *, n_mf=7, S_max=1.0, gamma=0.05, Kv=0.0,
-                       theta_bounds=(-np.inf, np.inf), input="S", name="switching", dt=0):
+                       theta_bounds=(-np.inf, np.inf), leakage=0.0, input="S", name="switching", dt=0):
     """Adaptive fuzzy switching block: input ``S``, output ``tau_sw``, states ``theta``.
 
     Parameters
@@ -92,6 +96,8 @@ def adaptive_switching(K0=0.005, phi0=0.05, *, n_mf=7, S_max=1.0, gamma=0.05, Kv
         Optional linear term ``Kv S`` (the modified PD of eq. (35)).
     theta_bounds : (float, float)
         Projection bounds for every ``theta`` entry.
+    leakage : float or array_like of 3
+        ``sigma >= 0`` (1/s): ``theta`` relaxes to its initial map at this rate (0: the paper's law).
     input : str
         Surface signal it acts on (``"S"``; ``"S_f"`` for the filtered surface).
     name : str
@@ -120,7 +126,8 @@ def adaptive_switching(K0=0.005, phi0=0.05, *, n_mf=7, S_max=1.0, gamma=0.05, Kv
     centres = np.linspace(-1.0, 1.0, n_mf)
     theta0 = np.clip(K0[:, None] * np.clip(centres[None, :] * S_max[:, None] / phi0[:, None], -1, 1), lo, hi)
     kern = AdaptiveSwitchingKernel(mfs, S_max, as_vec3(gamma, "gamma", nonnegative=True),
-                                   as_vec3(Kv, "Kv", nonnegative=True), theta0, float(lo), float(hi), float(dt))
+                                   as_vec3(Kv, "Kv", nonnegative=True), theta0,
+                                   as_vec3(leakage, "leakage", nonnegative=True), float(lo), float(hi), float(dt))
     states = [f"theta[{j},{m}]" for j in range(3) for m in range(n_mf)]
     return make_block(kern, inputs=[check_signal_name(input, "input")], outputs=["tau_sw"], states=states, name=name,
                       dt=dt)

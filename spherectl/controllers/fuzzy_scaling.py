@@ -54,19 +54,19 @@ SAMPLING_DAMPING_FRACTION = 0.5
 SAMPLING_OMEGA_DT = 0.25
 
 
-def fis_slope(fis, delta=0.01):
+def fis_slope(fis, delta=1e-4):
     """Largest normalised slope of a two-input FIS at the origin, along either input.
 
     ``(FIS(delta u, 0) - FIS(-delta u, 0)) / (2 delta o_u)`` (and the same along ``edot``), with ``u``
     and ``o_u`` the input and output half-universes: 1 for ``sat(e_n + edot_n)``; the paper's Table 1
-    with centroid defuzzification gives 1.44. Near the origin the compensator's damping is
+    with centroid defuzzification gives 1.50 (1.44 at 1 % of the universes). Near the origin the compensator's damping is
     ``fis_slope * tau_max / edot_max`` and its stiffness ``fis_slope * tau_max / e_max``.
 
     Examples
     --------
     >>> from spherectl.fuzzy import paper_fis
     >>> round(fis_slope(paper_fis()), 3)
-    1.443
+    1.499
     """
     e_u, d_u, o_u = fis_ranges(fis)
     de = (float(fis(delta * e_u, 0.0)) - float(fis(-delta * e_u, 0.0))) / (2 * delta * o_u)

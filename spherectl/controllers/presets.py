@@ -69,7 +69,7 @@ DEFAULT_GAINS = {
                  "e_max": None, "edot_max": None, "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured",
                  "switch_edot": "filtered"},
     "proposed-adaptive": {"lam": DEFAULT_LAM, "gamma": 16.0, "theta_bound": 3.0, "leakage": 0.1, "dead_zone": 0.0,
-                          "K0": 0.0002, "phi0": 0.05, "gamma_s": 0.2, "n_mf": 7, "S_max": 0.05, "Kv": 0.2,
+                          "K0": 0.0002, "phi0": 0.05, "gamma_s": 0.2, "leakage_s": 1.0, "n_mf": 7, "S_max": 0.05, "Kv": 0.2,
                           "theta_bounds": None, "tau_f": 0.1, "e_max": None, "edot_max": None,
                           "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured", "switch_edot": "measured"},
     "pid": {"lam": DEFAULT_LAM, "kp": 0.6, "ki": 2.0, "kd": 0.04, "tf": 0.005, "u_max": float("inf")},
@@ -188,6 +188,7 @@ def _proposed_adaptive(g, nominal, dt):
         d = float(g["envelope"].uncertainty_bound().max())
         tb = (-d, d)
     sw = adaptive_switching(g["K0"], g["phi0"], n_mf=g["n_mf"], S_max=g["S_max"], gamma=as_vec3(g["gamma_s"], "gamma_s", nonnegative=True), Kv=g["Kv"],
+                            leakage=as_vec3(g["leakage_s"], "leakage_s", nonnegative=True),
                             theta_bounds=tb, input=sw_in, dt=dt)
     return [*_error_blocks(g, dt), eq, sw, torque_sum(dt=dt)]
 

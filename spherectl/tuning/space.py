@@ -6,30 +6,35 @@ searched uniformly in ``log10`` (gains spanning decades); the others
 linearly. Gains not listed keep the preset default (e.g. the paper's
 derivative filter ``tau_f = 0.1 s``, the FIS input scalings, PID ``tf``).
 
-============  ==================================================================
-preset        searched gains (bounds, log = log scale)
-============  ==================================================================
-smc           lam [2, 200] log, K [1e-4, 0.05] log
-smc-bl        lam [2, 200] log, K [1e-4, 0.05] log, phi [1e-3, 1] log
-proposed      lam [2, 60] log, K [1e-5, 1e-2] log, Kv [1e-3, 1] log, tau_margin [0.5, 10] log
-proposed-     lam [2, 200] log, K0 [1e-5, 1e-2] log, Kv [5e-3, 1] log, gamma [0.1, 1000] log
-adaptive
-pid           kp [0.01, 10] log, ki [0.01, 100] log, kd [1e-3, 1] log
-ctc           omega [2, 400] log, zeta [0.2, 3]
-sta           lam [2, 200] log, k1 [1e-4, 0.1] log, k2 [1e-4, 1] log
-proposed-sta  lam [2, 200] log, k1 [1e-4, 0.1] log, k2 [1e-4, 1] log, Kv [5e-3, 1] log
-============  ==================================================================
+================  ==============================================================================
+preset            searched gains (bounds from :meth:`Envelope.default() <spherectl.Envelope.default>`; all log
+                  scale except ``zeta``)
+================  ==============================================================================
+smc               lam [2, 200], K [dtau, 0.05]
+smc-bl            lam [2, 200], K [dtau, 0.05], phi [1e-3, 1]
+proposed          lam [2, 200], K [1e-6, cap], Kv [1e-3, Kv_max], tau_margin [1, 10]
+proposed-adaptive lam [2, 200], K0 [1e-6, cap], Kv [1e-3, Kv_max], gamma [0.1, 1000], tau_margin [1, 10]
+pid               kp [0.01, 10], ki [0.01, 100], kd [1e-3, 1]
+ctc               omega [2, 400], zeta [0.2, 3]
+sta               lam [2, 200], k1 [k1(dtau), 0.1], k2 [k2(dtau), 1]
+proposed-sta      lam [2, 200], k1 [1e-5, 20 cap], k2 [1e-6, cap w], Kv [1e-3, Kv_max], tau_margin [1, 10]
+================  ==============================================================================
 
-The upper ``lam`` bound of ``proposed`` is lower: its modified-PD term acts on
-the surface of the 0.1 s filtered derivative, whose lag limits how stiff the
-surface can be. ``tau_margin`` scales the fixed FIS's output edge (a multiple of
-the reference's peak nominal torque, see
-:func:`spherectl.controllers.fuzzy_scaling`); ``gamma`` of
-``proposed-adaptive`` is the consequent adaptation rate of its fuzzy
-equivalent. With the measured
-derivative, ``lam dt <= 0.2`` and ``omega dt <= 0.4`` at 1 kHz keep the
-sampled loops well inside their stability limits (a budget-100 run ended
-near the earlier limits ``lam = 100``, ``omega = 200``, so they were doubled).
+``dtau`` is the envelope's model-error bound (:meth:`Envelope.uncertainty_bound`, 0.00445 N m by
+default: the model-based presets' switching must at least cover it); ``k1(dtau), k2(dtau)`` the
+super-twisting gains that reject a disturbance of that size at the envelope's fastest frequency ``w``;
+``cap`` a hundredth of the envelope's needed torque (0.00012 N m: the fuzzy presets' switching amplitude
+stays small so that their fuzzy part carries the torque); ``Kv_max`` half the sampled loop's damping
+limit at 1 kHz (:func:`~spherectl.controllers.fuzzy_scaling.sampling_damping_limit`, 0.228 N m s/rad),
+the FIS's damping taking the rest. Every preset has the same kind of ``lam`` bound.
+``tau_margin`` scales the fixed FIS's output edge (a multiple of the envelope's needed-torque bound, see
+:func:`spherectl.controllers.fuzzy_scaling`); at 1 kHz the edge widens the FIS's universes rather than
+stiffening the loop past what the sample rate holds (``presets._scaling``). ``gamma`` of
+``proposed-adaptive`` is the consequent adaptation rate of its fuzzy equivalent (its switching part's
+``gamma_s = 0.2`` and leakage ``leakage_s = 1 1/s`` are hand-set: searched, ``gamma_s`` only traded the
+fuzzy part's share for nothing the objective sees). With the measured
+derivative, ``lam dt <= 0.2`` and ``omega dt <= 0.4`` at 1 kHz keep the sampled loops inside their
+stability limits; the fuzzy presets must also pass :func:`design_rule`.
 """
 from __future__ import annotations
 
@@ -37,7 +42,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE",
+__all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE", "equivalent_stiffness",
            "RULE_MIN_PM", "RULE_MIN_GM_UP"]
 
 
@@ -116,6 +121,32 @@ PRESET_BOUNDS = envelope_bounds(None)
 FUZZY_PRESETS = ("proposed", "proposed-adaptive", "proposed-sta")
 
 
+def equivalent_stiffness(ctrl, rel=1e-3):
+    """Stiffness ``d tau_eq / d e`` (N m/rad, per axis) of a controller's ``equivalent`` block at the origin.
+
+    Central differences of the block's output along ``e`` (``edot``, ``S`` and the state at zero), with a
+    step of ``rel`` times the FIS's error envelope ``1 / k_e`` (the universe's edge is 1 in the paper).
+
+    Examples
+    --------
+    >>> import spherectl as sc
+    >>> k = equivalent_stiffness(sc.controller("proposed", dt=1e-3))
+    >>> bool((k > 0).all())
+    True
+    """
+    blk = ctrl.block("equivalent")
+    h = rel / np.asarray(blk.kernel.k_e, float)
+    x = np.zeros(blk.nstates)
+    if blk.nstates:  # an adaptive block's state is its consequents: start from their initial values
+        x = np.asarray(blk.kernel.initial_state(), float)
+    n_rest = blk.ninputs - 3
+
+    def out(e):
+        return np.asarray(blk.output(0.0, x, np.r_[e, np.zeros(n_rest)]), float)
+
+    return np.array([(out(h[j] * np.eye(3)[j]) - out(-h[j] * np.eye(3)[j]))[j] / (2 * h[j]) for j in range(3)])
+
+
 #: Loop margins the design rule asks of a fuzzy preset's smooth part (sampled at 1 kHz, broken at the plant
 #: input, :func:`spherectl.analysis.linear.preset_margins`): phase margin (deg) and upward gain margin.
 RULE_MIN_PM = 45.0
@@ -128,9 +159,11 @@ def design_rule(preset, gains, envelope=None, *, margins=True):
     Two conditions:
 
     * the switching part's linear term stays below the fuzzy part's: the FIS acts near the origin
-      like a PD of stiffness ``tau_max / e_max`` (:mod:`spherectl.controllers.fuzzy_scaling`); the
-      ``Kv S`` term adds ``Kv lam``; the rule asks ``Kv lam <= SWITCHING_SHARE * tau_max / e_max``
-      (a twentieth), so that the fuzzy part, not the switching part, supplies the equivalent torque;
+      like a PD (:mod:`spherectl.controllers.fuzzy_scaling`) whose stiffness
+      :func:`equivalent_stiffness` measures on the FIS as built at 1 kHz (the sampled-loop cap may
+      widen its universes); the ``Kv S`` term adds ``Kv lam``; the rule asks
+      ``Kv lam <= SWITCHING_SHARE * stiffness`` (a twentieth), so that the fuzzy part, not the
+      switching part, supplies the equivalent torque;
     * (``margins``) the smooth part of the sampled loop (1 kHz) at the default analysis orientations
       has a phase margin of at least :data:`RULE_MIN_PM`, an upward gain margin of at least
       :data:`RULE_MIN_GM_UP` and no closed-loop pole outside the unit circle
@@ -147,20 +180,22 @@ def design_rule(preset, gains, envelope=None, *, margins=True):
         return True
     from ..controllers import DEFAULT_GAINS, Envelope
 
+    from ..controllers import controller
+
     env = Envelope.default() if envelope is None else envelope
     g = {**DEFAULT_GAINS[preset], **gains}
-    e_max = float(np.max(env.e_max if g.get("e_max") is None else g["e_max"]))
-    tau_max = g["tau_max"] if g.get("tau_max") is not None else float(env.tau_max(g.get("tau_margin", 1.0))[0])
-    if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * float(np.max(tau_max)) / e_max:
+    try:  # the FIS as built at 1 kHz: its universes may be wider than the envelope's (sampled-loop caps)
+        ctrl = controller(preset, dt=1e-3, envelope=env, **gains)
+    except ValueError:  # e.g. Kv alone past the sampled loop's damping limit
+        return False
+    stiffness = float(np.min(equivalent_stiffness(ctrl)))
+    if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * stiffness:
         return False
     if not margins:
         return True
     from ..analysis.linear import preset_margins
 
-    try:
-        m = preset_margins(preset, dt=1e-3, envelope=env, **gains)
-    except ValueError:  # e.g. Kv alone past the sampled loop's damping limit
-        return False
+    m = preset_margins(preset, dt=1e-3, envelope=env, **gains)
     return bool(m["min_pm"] >= RULE_MIN_PM and m["min_gm_up"] >= RULE_MIN_GM_UP and m["max_radius"] <= 1.0 + 1e-9)
 
 

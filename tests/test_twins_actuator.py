@@ -23,7 +23,7 @@ from spherectl.sim.stack import stack_loops
 numba = pytest.importorskip("numba")
 
 from spherectl.sim.compiled import NotCompilable, evaluate_twin, twin_for  # noqa: E402
-from spherectl.motor._twin_torque import rotation_row, torque_matrix_row  # noqa: E402
+from spherectl.motor._twin_torque import REACH_MARGIN, rotation_row, torque_matrix_row  # noqa: E402
 
 TOL = 1e-12
 RNG = np.random.default_rng(20261215)
@@ -80,6 +80,69 @@ def test_torque_matrix_row_equals_kernel(lay):
         others = ActuatorLayout(np.delete(lay.rotor_poles, 2, 0), np.delete(lay.polarity, 2), lay.coils[:1],
                                 lay.profile)
         _close(K[:, :1].ravel(), torque_matrix(np.zeros(3), others).ravel())
+
+
+@numba.njit(cache=False)
+def _k_every_pair(q0, q1, q2, poles, pol, coils, k_t, phi_max, R, K):
+    """``torque_matrix_row`` as it was before the reach skip: every pair through sqrt, atan2 and sin."""
+    rotation_row(q0, q1, q2, R)
+    K[:] = 0.0
+    for p in range(poles.shape[0]):
+        rx = R[0, 0] * poles[p, 0] + R[0, 1] * poles[p, 1] + R[0, 2] * poles[p, 2]
+        ry = R[1, 0] * poles[p, 0] + R[1, 1] * poles[p, 1] + R[1, 2] * poles[p, 2]
+        rz = R[2, 0] * poles[p, 0] + R[2, 1] * poles[p, 1] + R[2, 2] * poles[p, 2]
+        for j in range(coils.shape[0]):
+            sx, sy, sz = coils[j, 0], coils[j, 1], coils[j, 2]
+            cx, cy, cz = ry * sz - rz * sy, rz * sx - rx * sz, rx * sy - ry * sx
+            sn = np.sqrt(cx * cx + cy * cy + cz * cz)
+            if not sn > 1e-12:
+                continue
+            phi = np.arctan2(sn, rx * sx + ry * sy + rz * sz)
+            f = k_t * np.sin(np.pi * phi / phi_max) if phi >= 0.0 and phi <= phi_max else 0.0
+            w = pol[p] * f / sn
+            K[0, j] += w * cx
+            K[1, j] += w * cy
+            K[2, j] += w * cz
+
+
+def _near_reach(lay, n):
+    """Orientations that put pole 0 within 1e-10 rad of coil 0's reach (the skip's boundary), both sides."""
+    out = []
+    for k in range(n):
+        d = (1e-10 if k % 2 else -1e-10) * (k % 5)
+        target = np.cos(lay.profile.phi_max + d)
+        # rotate about the axis normal to pole 0 and coil 0 until their angle is phi_max + d
+        r, s = lay.rotor_poles[0], lay.coils[0]
+        ax = np.cross(r, s)
+        ax /= np.linalg.norm(ax)
+        ang = np.arccos(np.clip(r @ s, -1, 1)) - np.arccos(target)
+        c, sn = np.cos(ang), np.sin(ang)
+        A = np.array([[0, -ax[2], ax[1]], [ax[2], 0, -ax[0]], [-ax[1], ax[0], 0]])
+        Rm = np.eye(3) + sn * A + (1 - c) * A @ A
+        beta = np.arcsin(np.clip(Rm[0, 2], -1, 1))          # Rx(a) Ry(b) Rz(g) angles of Rm
+        out.append([np.arctan2(-Rm[1, 2], Rm[2, 2]), beta, np.arctan2(-Rm[0, 1], Rm[0, 0])])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("lay", LAYOUTS + [ActuatorLayout.default(phi_max=math.pi)],
+                         ids=["default", "wide", "custom", "full-reach"])
+def test_reach_skip_changes_no_bit_of_k(lay):
+    qs = np.vstack([np.zeros(3), _orientations(300, beta_max=3.0), _near_reach(lay, 20)])
+    args = (lay.rotor_poles, lay.polarity, lay.coils, lay.profile.k_t, lay.profile.phi_max, np.empty((3, 3)))
+    K, ref = np.empty((3, lay.n_coils)), np.empty((3, lay.n_coils))
+    for q in qs:
+        torque_matrix_row(q[0], q[1], q[2], *args, K)
+        _k_every_pair(q[0], q[1], q[2], *args, ref)
+        assert np.array_equal(K, ref), q
+    # the premise: every pair the twin skips has a profile value of exactly 0 in the NumPy kernel
+    r = np.einsum("nab,pb->npa", rotation_matrix(qs), lay.rotor_poles)
+    d = np.einsum("npa,ca->npc", r, lay.coils)
+    cx = np.cross(r[:, :, None, :], lay.coils[None, None, :, :])
+    phi = np.arctan2(np.linalg.norm(cx, axis=-1), d)
+    skipped = d < np.cos(lay.profile.phi_max) - REACH_MARGIN
+    assert np.all(lay.profile(phi)[skipped] == 0.0)
+    if lay.profile.phi_max < math.pi / 2:
+        assert skipped.mean() > 0.5   # the default layouts skip most pairs
 
 
 # ---------------------------------------------------------------- torque model twin

@@ -8,7 +8,10 @@
 * Coil drive: the allocator twin (:func:`spherectl.motor._twin_torque.allocator_output`, scaled
   minimum-norm currents at ``q_meas``), ``K(q)`` of :func:`spherectl.motor._twin_torque.torque_matrix_row`
   for the back-EMF and the torque, and the exact R-L substeps with the PI of
-  :class:`~spherectl.hardware.drive.CoilDriveKernel`, in the kernel's order.
+  :class:`~spherectl.hardware.drive.CoilDriveKernel`, in the kernel's order. ``K(q)`` is evaluated
+  twice per step: at ``q`` (the output's torque, kept for the update's back-EMF at the same ``q``) and
+  at ``q_meas`` (the allocator's commutation). The substeps run substep by substep over all coils
+  (independent chains: the coil-by-coil order is latency bound, about 3.5x slower).
 """
 from __future__ import annotations
 

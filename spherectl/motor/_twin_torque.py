@@ -9,8 +9,11 @@ Per row, with the kernels' operations in the same order:
   ``phi = atan2(|c|, r_i . s_j)``, the default :class:`~spherectl.motor.TorqueProfile`
   ``f = k_t sin(pi phi / phi_max)`` on ``[0, phi_max]``, and
   ``K[:, j] = sum_i sigma_i f c / |c|`` with aligned pairs
-  (``|c| <= ALIGNED_TOL``) contributing zero. Geometry (poles, polarity,
-  coils) is static; ``k_t``, ``phi_max`` are parameters.
+  (``|c| <= ALIGNED_TOL``) contributing zero. Pairs beyond the coil's reach
+  (``r_i . s_j < cos(phi_max) - REACH_MARGIN``, most pairs of the default
+  layout) are skipped before the square root and the trigonometry: their
+  contribution is exactly zero, so ``K`` keeps every bit. Geometry (poles,
+  polarity, coils) is static; ``k_t``, ``phi_max`` are parameters.
 * torque model: ``tau = E_s(q)^T K(q) i``.
 * allocator: ``T = E_s(q)^-T tau_cmd`` (closed form of the 3 x 3 solve), then the
   minimum-norm currents from the SVD of ``K`` with the same rank rule
@@ -38,6 +41,13 @@ __all__ = ["rotation_row", "torque_matrix_row", "torque_model_output", "allocato
 
 #: Allocation methods with a compiled twin ("bounded" runs on NumPy).
 TWIN_METHODS = ("min_norm", "scale")
+
+#: :func:`torque_matrix_row` skips a pair whose ``r_i(q) . s_j`` is below ``cos(phi_max) - REACH_MARGIN``.
+#: ``r_i(q)``, ``s_j`` are unit vectors to a few ulps, so such a pair has ``phi > phi_max`` by far more
+#: than the rounding of ``atan2`` and its profile value is exactly 0: skipping it changes no bit of ``K``
+#: (a zero contribution is an exact no-op). Pairs within the margin take the full path. A non-finite
+#: ``q`` gives a NaN dot product, which is not skipped (``K`` stays NaN, as in the kernel).
+REACH_MARGIN = 1e-9
 
 
 @numba.njit(cache=True)
@@ -85,6 +95,7 @@ def torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, R, K):
     """
     rotation_row(q0, q1, q2, R)
     P, C = poles.shape[0], coils.shape[0]
+    reach = np.cos(phi_max) - REACH_MARGIN
     for j in range(C):
         K[0, j] = 0.0
         K[1, j] = 0.0
@@ -95,13 +106,16 @@ def torque_matrix_row(q0, q1, q2, poles, pol, coils, k_t, phi_max, R, K):
         rz = R[2, 0] * poles[p, 0] + R[2, 1] * poles[p, 1] + R[2, 2] * poles[p, 2]
         for j in range(C):
             sx, sy, sz = coils[j, 0], coils[j, 1], coils[j, 2]
+            d = rx * sx + ry * sy + rz * sz
+            if d < reach:
+                continue  # beyond the coil's reach (f = 0 exactly): skipped before any sqrt or trig
             cx = ry * sz - rz * sy
             cy = rz * sx - rx * sz
             cz = rx * sy - ry * sx
             sn = np.sqrt(cx * cx + cy * cy + cz * cz)
             if not sn > ALIGNED_TOL:
                 continue  # aligned pair: no torque (and NaN-free, as the kernel's where)
-            phi = np.arctan2(sn, rx * sx + ry * sy + rz * sz)
+            phi = np.arctan2(sn, d)
             if phi >= 0.0 and phi <= phi_max:
                 f = k_t * np.sin(np.pi * phi / phi_max)
             else:

@@ -23,7 +23,8 @@ from spherectl.sim.stack import stack_loops
 numba = pytest.importorskip("numba")
 
 from spherectl.sim.compiled import NotCompilable, evaluate_twin, twin_for  # noqa: E402
-from spherectl.motor._twin_torque import REACH_MARGIN, rotation_row, torque_matrix_row  # noqa: E402
+from spherectl.motor._twin_torque import (GRAM_COND_MAX, REACH_MARGIN, _gram_min_norm, _svd_min_norm,  # noqa: E402
+                                         rotation_row, torque_matrix_row)
 
 TOL = 1e-12
 RNG = np.random.default_rng(20261215)
@@ -167,6 +168,49 @@ def test_min_norm_twin_equals_kernel_and_pinv(lay):
     _close(y, np.einsum("nca,na->nc", np.linalg.pinv(K, rcond=RCOND), T), 1e-9)
     full = np.linalg.matrix_rank(K) == 3
     _close(np.einsum("nac,nc->na", K, y)[full], T[full], 1e-9)   # the torque is produced where K has full rank
+
+
+def _solve_paths(K, T, rcond=RCOND):
+    y_g, y_s = np.full(K.shape[1], np.nan), np.empty(K.shape[1])
+    ok = _gram_min_norm(K, T[0], T[1], T[2], rcond, y_g)
+    _svd_min_norm(K, T[0], T[1], T[2], rcond, y_s)
+    return ok, y_g, y_s
+
+
+@pytest.mark.parametrize("lay", LAYOUTS, ids=["default", "wide", "custom"])
+def test_normal_equations_give_the_svd_min_norm_currents(lay):
+    # where K K^T is well conditioned (every orientation of these layouts) the allocator twin solves the
+    # normal equations instead of an SVD: the same minimum-norm currents, and exact to a few ulps
+    qs = _orientations(300)
+    K = torque_matrix(qs, lay)
+    T = 0.05 * RNG.normal(size=(qs.shape[0], 3))
+    for k in range(qs.shape[0]):
+        ok, y_g, y_s = _solve_paths(K[k], T[k])
+        assert ok
+        _close(y_g, y_s, 1e-13)
+        _close(K[k] @ y_g, T[k], 1e-13)                                  # the torque is produced
+        _close(y_g, np.linalg.pinv(K[k], rcond=RCOND) @ T[k], 1e-13)
+
+
+def test_normal_equations_decline_rank_deficient_and_ill_conditioned_k():
+    U, _ = np.linalg.qr(RNG.normal(size=(3, 3)))
+    V, _ = np.linalg.qr(RNG.normal(size=(24, 3)))
+    T = RNG.normal(size=3)
+    for s3 in (1e-3, 1e-12, 0.0):         # cond(K) 1e3 (above the bound), 1e12, rank 2
+        K = U @ np.diag([1.0, 0.5, s3]) @ V.T
+        ok, y_g, y_s = _solve_paths(K, T)
+        assert not ok and np.isnan(y_g).all()   # declined: y untouched, the SVD decides
+    K = U @ np.diag([1.0, 0.5, 0.2]) @ V.T       # cond 5: accepted ...
+    assert _solve_paths(K, T)[0]
+    assert not _solve_paths(K, T, rcond=0.3)[0]  # ... unless rcond would drop a singular value
+    assert not _solve_paths(RNG.normal(size=(3, 2)), T)[0]  # fewer than 3 coils: rank <= 2
+    for scale in (1e-120, 1e110):                # underflow / overflow of the Gram matrix: declined
+        assert not _solve_paths(scale * K, T)[0]
+    # the acceptance bound: tr^3 <= GRAM_COND_MAX det keeps cond_2(K) <= sqrt(GRAM_COND_MAX / 4)
+    for c in np.geomspace(1.0, 200.0, 40):
+        K = U @ np.diag([1.0, 1.0, 1.0 / c]) @ V.T
+        if _solve_paths(K, T)[0]:
+            assert c <= math.sqrt(GRAM_COND_MAX / 4) * (1 + 1e-12)
 
 
 def test_scale_twin_with_i_max_stacked_over_a_batch():

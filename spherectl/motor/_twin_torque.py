@@ -16,8 +16,13 @@ Per row, with the kernels' operations in the same order:
   polarity, coils) is static; ``k_t``, ``phi_max`` are parameters.
 * torque model: ``tau = E_s(q)^T K(q) i``.
 * allocator: ``T = E_s(q)^-T tau_cmd`` (closed form of the 3 x 3 solve), then the
-  minimum-norm currents from the SVD of ``K`` with the same rank rule
-  (singular values ``<= rcond * s_max`` dropped), and for ``"scale"`` the
+  minimum-norm currents ``K^T (K K^T)^-1 T``: from the 3 x 3 normal equations
+  (an L D L^T factorisation and one refinement step, no allocation) when
+  ``K K^T`` is well conditioned (:data:`GRAM_COND_MAX`; then the SVD would keep
+  all three singular values), else from the SVD of ``K`` with the kernel's
+  rank rule (singular values ``<= rcond * s_max`` dropped). The kernel always
+  takes the SVD; the two agree to ``~ eps cond(K)`` (about 1e-14 relative on
+  the default layout). For ``"scale"`` the
   direction-preserving rescale to ``max |i_j| = i_max`` (``i_max`` is per
   scenario: it may be stacked over a batch).
 
@@ -48,6 +53,12 @@ TWIN_METHODS = ("min_norm", "scale")
 #: (a zero contribution is an exact no-op). Pairs within the margin take the full path. A non-finite
 #: ``q`` gives a NaN dot product, which is not skipped (``K`` stays NaN, as in the kernel).
 REACH_MARGIN = 1e-9
+
+#: The allocator twin solves the 3 x 3 normal equations ``K K^T lam = T`` (``u = K^T lam``) when
+#: ``tr(K K^T)^3 <= GRAM_COND_MAX det(K K^T)`` (then ``cond_2(K) <= 50``; the default layout has
+#: ``cond_2(K)`` 2-16 over its orientations, ``tr^3 / det`` below 2000), and takes the SVD otherwise.
+#: Both give the minimum-norm currents (to ~1e-15 relative, see :func:`_gram_min_norm`).
+GRAM_COND_MAX = 1e4
 
 
 @numba.njit(cache=True)
@@ -153,6 +164,89 @@ def torque_model_output(t, x, u, y, poles, pol, coils, k_t, phi_max, R, K):
 
 
 @numba.njit(cache=True)
+def _ldl_solve(d0, d1, d2, l10, l20, l21, r0, r1, r2):
+    """``G^-1 r`` from ``G = L D L^T`` (3 x 3, unit lower ``L``)."""
+    z1 = r1 - l10 * r0
+    z2 = r2 - l20 * r0 - l21 * z1
+    x2 = z2 / d2
+    x1 = z1 / d1 - l21 * x2
+    x0 = r0 / d0 - l10 * x1 - l20 * x2
+    return x0, x1, x2
+
+
+@numba.njit(cache=True)
+def _gram_min_norm(K, T0, T1, T2, rcond, y):
+    """Minimum-norm ``y = K^T (K K^T)^-1 T`` from the 3 x 3 Gram matrix; False (``y`` untouched) unless
+    ``G = K K^T`` is well conditioned.
+
+    ``G = L D L^T`` (pivots ``d0, d1, d2``, no square root). For a symmetric positive definite 3 x 3
+    matrix ``cond_2(G) <= tr(G)^3 / (4 det G)``, so the test ``tr^3 <= GRAM_COND_MAX det`` bounds
+    ``cond_2(K)^2 = cond_2(G)`` by ``GRAM_COND_MAX / 4``, and ``tr^3 rcond^2 < det`` keeps every
+    singular value of ``K`` above ``rcond * s_max`` (the SVD would drop none; then both give the same
+    currents). Passing the test makes every pivot at least ``tr / GRAM_COND_MAX``, far above the
+    rounding of the factorisation (``~ eps tr``), so the test is decided on accurate numbers; a
+    rank-deficient ``K`` (a pivot of rounding size), fewer than 3 coils, an underflow or an overflow
+    fail it. One step of iterative refinement on the torque residual brings the error from
+    ``~ eps cond(K)^2`` down to ``~ eps cond(K)``.
+    """
+    C = K.shape[1]
+    g00 = g01 = g02 = g11 = g12 = g22 = 0.0
+    for j in range(C):
+        k0, k1, k2 = K[0, j], K[1, j], K[2, j]
+        g00 += k0 * k0
+        g01 += k0 * k1
+        g02 += k0 * k2
+        g11 += k1 * k1
+        g12 += k1 * k2
+        g22 += k2 * k2
+    d0 = g00
+    if not d0 > 0.0:
+        return False
+    l10 = g01 / d0
+    l20 = g02 / d0
+    d1 = g11 - l10 * g01
+    if not d1 > 0.0:
+        return False
+    l21 = (g12 - l20 * g01) / d1
+    d2 = g22 - l20 * g02 - l21 * l21 * d1
+    if not d2 > 0.0:
+        return False
+    det = d0 * d1 * d2
+    tr = g00 + g11 + g22
+    tr3 = tr * tr * tr
+    if not (tr3 <= GRAM_COND_MAX * det and tr3 * rcond * rcond < det):
+        return False
+    m0, m1, m2 = _ldl_solve(d0, d1, d2, l10, l20, l21, T0, T1, T2)
+    for j in range(C):
+        y[j] = K[0, j] * m0 + K[1, j] * m1 + K[2, j] * m2
+    r0, r1, r2 = T0, T1, T2  # refinement: y += K^T G^-1 (T - K y)
+    for j in range(C):
+        r0 -= K[0, j] * y[j]
+        r1 -= K[1, j] * y[j]
+        r2 -= K[2, j] * y[j]
+    m0, m1, m2 = _ldl_solve(d0, d1, d2, l10, l20, l21, r0, r1, r2)
+    for j in range(C):
+        y[j] += K[0, j] * m0 + K[1, j] * m1 + K[2, j] * m2
+    return True
+
+
+@numba.njit(cache=True)
+def _svd_min_norm(K, T0, T1, T2, rcond, y):
+    """Minimum-norm least-squares ``y = V S^+ U^T T`` from the SVD of ``K`` (the kernel's rank rule:
+    singular values ``<= rcond * s_max`` dropped)."""
+    C = K.shape[1]
+    U, s, Vt = np.linalg.svd(K, full_matrices=False)
+    tol = rcond * s[0]
+    for j in range(C):
+        y[j] = 0.0
+    for k in range(s.shape[0]):  # min(3, C) singular values
+        if s[k] > tol and s[k] > 0:
+            ck = (1.0 / s[k]) * (U[0, k] * T0 + U[1, k] * T1 + U[2, k] * T2)
+            for j in range(C):
+                y[j] += Vt[k, j] * ck
+
+
+@numba.njit(cache=True)
 def allocator_output(t, x, u, y, poles, pol, coils, k_t, phi_max, rcond, i_max, R, K):
     """Coil currents of one row (``u = (tau_cmd, q)``); ``i_max = inf`` for ``"min_norm"``.
 
@@ -177,15 +271,8 @@ def allocator_output(t, x, u, y, poles, pol, coils, k_t, phi_max, rcond, i_max, 
             for i in range(C):
                 y[i] = np.nan
             return
-    U, s, Vt = np.linalg.svd(K, full_matrices=False)
-    tol = rcond * s[0]
-    for j in range(C):
-        y[j] = 0.0
-    for k in range(s.shape[0]):  # min(3, C) singular values
-        if s[k] > tol and s[k] > 0:
-            ck = (1.0 / s[k]) * (U[0, k] * T0 + U[1, k] * T1 + U[2, k] * T2)
-            for j in range(C):
-                y[j] += Vt[k, j] * ck
+    if not _gram_min_norm(K, T0, T1, T2, rcond, y):
+        _svd_min_norm(K, T0, T1, T2, rcond, y)
     peak = 0.0
     for j in range(C):
         a = abs(y[j])

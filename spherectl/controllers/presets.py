@@ -214,7 +214,7 @@ def _proposed_sta(g, nominal, dt):
     """The fuzzy equivalent of ``proposed`` (Table-1 FIS on ``e`` and the measured ``edot``, scaled by
     :func:`fuzzy_scaling`) + super-twisting on the measured ``S`` (+ ``Kv S``)."""
     eq = fuzzy_equivalent(_fis(g), scaling=_scaling(g, nominal, dt), edot=_edot_signal(g, "fis_edot"), dt=dt)
-    sw = super_twisting(g["k1"], g["k2"], Kv=g["Kv"], dt=dt)
+    sw = super_twisting(g["k1"], g["k2"], Kv=g["Kv"], leakage=g["leakage_v"], dt=dt)
     return [*_error_blocks({**g, "switch_edot": "measured"}, dt), eq, sw, torque_sum(dt=dt)]
 
 

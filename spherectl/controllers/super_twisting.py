@@ -45,6 +45,7 @@ class SuperTwistingKernel(Kernel):
     k1: np.ndarray = param(axis=True, rule="positive", doc="gain of |S|^(1/2) sign S (N m/(rad/s)^(1/2))")
     k2: np.ndarray = param(axis=True, rule="positive", doc="integral gain (N m/s)")
     Kv: np.ndarray = param(axis=True, rule="nonnegative", default=0.0, doc="linear gain (N m s/rad)")
+    sigma: np.ndarray = param(axis=True, rule="nonnegative", default=0.0, doc="leakage of v (1/s); 0: Levant's law")
     dt: float = param(rule="dt", static=True, default=0.0, doc="sample time (s); 0: continuous")
 
     inputs = (port("S"),)
@@ -58,15 +59,15 @@ class SuperTwistingKernel(Kernel):
         return k1 * np.sqrt(np.abs(S)) * np.sign(S) + v + Kv * S
 
     @staticmethod
-    def law_update(S, v, k2, dt):
-        return v + dt * (k2 * np.sign(S))
+    def law_update(S, v, k2, sigma, dt):
+        return v + dt * (k2 * np.sign(S) - sigma * v)
 
     @staticmethod
-    def law_deriv(S, v, k2):
-        return k2 * np.sign(S)
+    def law_deriv(S, v, k2, sigma):
+        return k2 * np.sign(S) - sigma * v
 
 
-def super_twisting(k1, k2, *, Kv=0.0, name="switching", dt=0):
+def super_twisting(k1, k2, *, Kv=0.0, leakage=0.0, name="switching", dt=0):
     """Super-twisting switching block: input ``S``, output ``tau_sw``, states ``v``.
 
     Parameters
@@ -77,6 +78,10 @@ def super_twisting(k1, k2, *, Kv=0.0, name="switching", dt=0):
         Integral gain (N m / s), ``> 0``: ``v' = k2 sign(S)``.
     Kv : float or array_like of 3
         Optional linear term ``Kv S`` (N m s / rad), ``>= 0``.
+    leakage : float or array_like of 3
+        ``sigma >= 0`` (1/s): ``v' = k2 sign(S) - sigma v``. 0 (default) is Levant's law; with
+        ``sigma > 0`` the integral holds at most ``k2 / sigma`` of a steady load, so a fuzzy equivalent
+        beside it (``proposed-sta``) keeps carrying the slowly varying torque.
     name : str
     dt : float
         Sample time (0: continuous).
@@ -90,7 +95,7 @@ def super_twisting(k1, k2, *, Kv=0.0, name="switching", dt=0):
     >>> blk.kernel.update(0, np.zeros(3), np.array([0.25, -0.04, 0.0])).tolist()
     [0.005, -0.005, 0.0]
     """
-    kern = SuperTwistingKernel(k1, k2, Kv, check_dt(dt))
+    kern = SuperTwistingKernel(k1, k2, Kv, leakage, check_dt(dt))
     return make_block(kern, inputs=["S"], outputs=["tau_sw"], states=[f"v[{i}]" for i in range(3)],
                       name=name, dt=dt)
 
@@ -123,6 +128,7 @@ def sta_gains(L, inertia=1.0):
 #: Default gains of the super-twisting presets (SI units); see :func:`sta_blocks`.
 STA_DEFAULT_GAINS = {
     "sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.0},
-    "proposed-sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.1, "tau_f": 0.1, "e_max": None,
+    "proposed-sta": {"lam": DEFAULT_LAM, "k1": 0.01, "k2": 0.05, "Kv": 0.1, "leakage_v": 10.0, "tau_f": 0.1,
+                     "e_max": None,
                      "edot_max": None, "tau_max": None, "tau_margin": 1.0, "fis": None, "fis_edot": "measured"},
 }

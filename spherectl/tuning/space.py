@@ -43,6 +43,7 @@ import dataclasses
 import numpy as np
 
 __all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE", "equivalent_stiffness",
+           "NO_MARGIN_PRESETS",
            "RULE_MIN_PM", "RULE_MIN_GM_UP"]
 
 
@@ -147,27 +148,31 @@ def equivalent_stiffness(ctrl, rel=1e-3):
     return np.array([(out(h[j] * np.eye(3)[j]) - out(-h[j] * np.eye(3)[j]))[j] / (2 * h[j]) for j in range(3)])
 
 
-#: Loop margins the design rule asks of a fuzzy preset's smooth part (sampled at 1 kHz, broken at the plant
-#: input, :func:`spherectl.analysis.linear.preset_margins`): phase margin (deg) and upward gain margin.
+#: Loop margins the design rule asks of a preset's smooth part (sampled at 1 kHz, broken at the plant input,
+#: :func:`spherectl.analysis.linear.preset_margins`): phase margin (deg) and upward gain margin.
 RULE_MIN_PM = 45.0
 RULE_MIN_GM_UP = 2.0
+#: Presets the margin condition does not apply to, with the reason: super-twisting's ``k1 |S|^(1/2) sign(S)``
+#: has no finite slope at ``S = 0``, so its smooth part has no linearisation to take margins of.
+NO_MARGIN_PRESETS = {"sta": "k1 |S|^(1/2) sign(S) has no finite slope at S = 0 (no linearisation)"}
 
 
 def design_rule(preset, gains, envelope=None, *, margins=True):
-    """Whether a fuzzy preset's gains make a design the rule allows (other presets: always True).
+    """Whether a preset's gains make a design the rule allows (the tuner refuses the others).
 
     Two conditions:
 
-    * the switching part's linear term stays below the fuzzy part's: the FIS acts near the origin
-      like a PD (:mod:`spherectl.controllers.fuzzy_scaling`) whose stiffness
-      :func:`equivalent_stiffness` measures on the FIS as built at 1 kHz (the sampled-loop cap may
-      widen its universes); the ``Kv S`` term adds ``Kv lam``; the rule asks
+    * (the fuzzy presets, :data:`FUZZY_PRESETS`) the switching part's linear term stays below the
+      fuzzy part's: the FIS acts near the origin like a PD (:mod:`spherectl.controllers.fuzzy_scaling`)
+      whose stiffness :func:`equivalent_stiffness` measures on the FIS as built at 1 kHz (the
+      sampled-loop cap may widen its universes); the ``Kv S`` term adds ``Kv lam``; the rule asks
       ``Kv lam <= SWITCHING_SHARE * stiffness`` (a twentieth), so that the fuzzy part, not the
       switching part, supplies the equivalent torque;
-    * (``margins``) the smooth part of the sampled loop (1 kHz) at the default analysis orientations
-      has a phase margin of at least :data:`RULE_MIN_PM`, an upward gain margin of at least
-      :data:`RULE_MIN_GM_UP` and no closed-loop pole outside the unit circle
-      (:func:`spherectl.analysis.linear.preset_margins`).
+    * (``margins``; every preset but :data:`NO_MARGIN_PRESETS`) the smooth part of the sampled loop
+      (1 kHz) at the default analysis orientations has a phase margin of at least
+      :data:`RULE_MIN_PM`, an upward gain margin of at least :data:`RULE_MIN_GM_UP` and no
+      closed-loop pole outside the unit circle (:func:`spherectl.analysis.linear.preset_margins`):
+      a boundary layer or a FIS whose linear part out-damps the sampled inertia chatters inside it.
 
     Examples
     --------
@@ -175,23 +180,22 @@ def design_rule(preset, gains, envelope=None, *, margins=True):
     True
     >>> design_rule("proposed-sta", {"Kv": 0.9, "lam": 93.0, "tau_margin": 1.0}, margins=False)
     False
+    >>> design_rule("smc-bl", {"K": 0.05, "phi": 0.01, "lam": 100.0})   # K / phi = 5 N m s/rad at 1 kHz
+    False
     """
-    if preset not in FUZZY_PRESETS:
-        return True
-    from ..controllers import DEFAULT_GAINS, Envelope
-
-    from ..controllers import controller
+    from ..controllers import DEFAULT_GAINS, Envelope, controller
 
     env = Envelope.default() if envelope is None else envelope
-    g = {**DEFAULT_GAINS[preset], **gains}
-    try:  # the FIS as built at 1 kHz: its universes may be wider than the envelope's (sampled-loop caps)
-        ctrl = controller(preset, dt=1e-3, envelope=env, **gains)
-    except ValueError:  # e.g. Kv alone past the sampled loop's damping limit
-        return False
-    stiffness = float(np.min(equivalent_stiffness(ctrl)))
-    if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * stiffness:
-        return False
-    if not margins:
+    if preset in FUZZY_PRESETS:
+        g = {**DEFAULT_GAINS[preset], **gains}
+        try:  # the FIS as built at 1 kHz: its universes may be wider than the envelope's (sampled-loop caps)
+            ctrl = controller(preset, dt=1e-3, envelope=env, **gains)
+        except ValueError:  # e.g. Kv alone past the sampled loop's damping limit
+            return False
+        stiffness = float(np.min(equivalent_stiffness(ctrl)))
+        if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * stiffness:
+            return False
+    if not margins or preset in NO_MARGIN_PRESETS:
         return True
     from ..analysis.linear import preset_margins
 

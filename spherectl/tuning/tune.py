@@ -300,8 +300,9 @@ def tune(preset: str, *, train: Any = None, objective: Callable[..., Any] | None
         True: a tqdm bar over generations; a callable gets
         ``(generation, n_generations, best_objective)``.
     rule : bool
-        Apply :func:`~spherectl.tuning.space.design_rule` (fuzzy presets: the
-        switching part's linear term at most a quarter of the fuzzy part's);
+        Apply :func:`~spherectl.tuning.space.design_rule` (every preset but
+        ``sta``: the sampled smooth part's margins; the fuzzy presets also: the
+        switching part's linear term at most a twentieth of the fuzzy part's);
         a candidate that breaks it is infeasible and is not simulated.
 
     Returns

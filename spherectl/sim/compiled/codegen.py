@@ -52,8 +52,15 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.motor._numba_plant", "spherectl.motor._numba_dynamics", "spherectl.fuzzy._numba",
-            "spherectl.sim.metrics_kernels", __name__}
+    mods = {"spherectl.sim.metrics_kernels", "spherectl._law", __name__}
+    # every hand-twin module of the package (a twin may call another module's twins: a change to any of them
+    # regenerates the step, so a step never links a twin that changed under it)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    for dirpath, _, files in os.walk(root):
+        for fn in files:
+            if fn.endswith(".py") and (fn.startswith("_twin") or fn.startswith("_numba")):
+                rel = os.path.relpath(os.path.join(dirpath, fn[:-3]), os.path.dirname(root))
+                mods.add(rel.replace(os.sep, "."))
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:

@@ -91,7 +91,7 @@ def test_tune_arguments_and_bounds(monkeypatch, case, budget, seed):
 def test_tune_valid_bounds_find_the_closed_form_optimum(monkeypatch):
     """With the synthetic metrics the best gain is the one nearest 1 in log10: inside [0.1, 10] that is 1."""
     monkeypatch.setattr(_tune_module, "evaluate_pooled", _synthetic)
-    r = tune("smc-bl", train=TRAIN, budget=200, seed=3, bounds={"K": (0.1, 10.0, "log")})
+    r = tune("smc-bl", train=TRAIN, budget=200, seed=3, bounds={"K": (0.1, 10.0, "log")}, rule=False)
     _check_tuned("smc-bl", {"K": None}, r)
     assert abs(np.log10(r.gains["K"])) < 0.05 and r.n_evaluations <= 200
 
@@ -106,7 +106,7 @@ def test_tune_objective_returning_junk_is_spherectls_refusal(monkeypatch, kind):
         return {"nan": np.full(n, np.nan), "-inf": np.full(n, -np.inf), "shape": np.zeros(n + 1),
                 "str": "abc", "none": None, "2d": np.zeros((n, 2))}[kind]
 
-    _, exc = outcome(lambda: tune("smc-bl", train=TRAIN, budget=10, objective=objective), ("objective",))
+    _, exc = outcome(lambda: tune("smc-bl", train=TRAIN, budget=10, objective=objective, rule=False), ("objective",))
     assert exc is not None and not isinstance(exc, RuntimeError)
 
 

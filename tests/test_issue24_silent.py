@@ -222,7 +222,7 @@ def test_unused_tau_f_is_still_checked(preset, value):
 
 def test_tune_says_when_every_candidate_failed(tiny):
     with pytest.raises(ValueError, match=r"every one of the 10 candidates failed.*'qdot limit'.*bounds"):
-        tune("smc-bl", train=tiny, budget=10, bounds={"lam": (1e5, 1e6, "log")})
+        tune("smc-bl", train=tiny, budget=10, bounds={"lam": (1e5, 1e6, "log")}, rule=False)  # the runs' own failure
 
 
 def test_tune_refuses_a_gain_the_preset_ignores(tiny):
@@ -237,7 +237,7 @@ def test_tune_refuses_a_gain_the_preset_ignores(tiny):
 ])
 def test_tune_objective_errors_are_spherectls_own(tiny, bad, match):
     with pytest.raises(ValueError, match=match) as info:
-        tune("smc-bl", train=tiny, budget=10, objective=bad)
+        tune("smc-bl", train=tiny, budget=10, objective=bad, rule=False)   # every candidate reaches the objective
     assert not isinstance(info.value, RuntimeError) and "map-like" not in str(info.value)
 
 

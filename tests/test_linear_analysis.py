@@ -104,13 +104,11 @@ def test_fuzzy_plane_recovers_an_exact_plane_and_smooth_part_is_linearisable():
     assert sm.block("switching").kernel.law == "sat"
 
 
-# With the envelope's output edge the hand-set scaling was 4.3x too stiff for 1 kHz (a pole at z = -1.80 at
-# beta = 0.9 rad); the presets now cap the FIS's stiffness and damping at what the sample time holds on the
-# envelope's smallest inertia, and the tuner's design rule asks these margins of every candidate of every
-# preset but sta (issue 20; before, smc-bl's boundary layer K / phi out-damped the sampled inertia: z = 2.2).
-@pytest.mark.parametrize("name", ["smc", "smc-bl", "pid", "ctc", "proposed", "proposed-adaptive", "proposed-sta"])
-def test_shipped_presets_smooth_parts_have_sane_margins(name):
-    # every preset the tuner's design rule takes margins of (all but sta: |S|^(1/2) has no linearisation)
+# The sampled-loop caps of the fuzzy scaling keep even the hand-set gains sane at 1 kHz (before them, the
+# envelope's output edge made the hand-set FIS 4.3x too stiff: a pole at z = -1.80 at beta = 0.9 rad). The
+# shipped tuned gains of every preset are checked in tests/test_tuning.py.
+@pytest.mark.parametrize("name", ["proposed", "proposed-adaptive"])
+def test_fuzzy_presets_smooth_parts_have_sane_margins_with_hand_gains(name):
     from spherectl.analysis.linear import preset_margins
 
     m = preset_margins(name)

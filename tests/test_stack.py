@@ -39,7 +39,7 @@ def test_identical_loops_give_empty_set():
 
 def test_fuzzy_presets_with_separately_built_fis_stack():
     base, scen = stack_loops([loop("proposed"), loop("proposed", Kv=0.2)])
-    assert list(scen) == ["switching.Kv"]
+    assert list(scen) == ["switching.Kv"]   # the FIS's scaling does not depend on Kv
 
 
 @pytest.mark.parametrize("other, match", [

@@ -243,3 +243,17 @@ def test_tuning_on_several_sets_pools_their_scenarios():
     whole = {k: dataclasses.replace(s, t_start=0.0) for k, s in sets.items()}
     e0 = [evaluate("smc-bl", [r.gains], s)["e_max_total"][0] for s in whole.values()]
     assert np.all(e0[0] < np.radians(1.0)) and np.all(e0[1] >= np.radians(np.sqrt(3) * 10.0) * (1 - 1e-9))
+
+
+# With the envelope's output edge the hand-set scaling was 4.3x too stiff for 1 kHz (a pole at z = -1.80 at
+# beta = 0.9 rad); the presets now cap the FIS's stiffness and damping at what the sample time holds on the
+# envelope's smallest inertia, and the tuner's design rule asks these margins of every candidate of every
+# preset but sta (issue 20; before, smc-bl's boundary layer K / phi out-damped the sampled inertia: z = 2.2).
+@pytest.mark.parametrize("name", ["smc", "smc-bl", "pid", "ctc", "proposed", "proposed-adaptive", "proposed-sta"])
+def test_shipped_presets_smooth_parts_have_sane_margins(name):
+    # every preset the tuner's design rule takes margins of (all but sta: |S|^(1/2) has no linearisation)
+    from spherectl.analysis.linear import preset_margins
+
+    m = preset_margins(name)   # the shipped (tuned) defaults
+    assert m["min_pm"] > 45.0 and m["min_gm_up"] > 2.0
+    assert m["max_radius"] <= 1.0 + 1e-9  # no unstable closed-loop pole at any default orientation

@@ -285,7 +285,8 @@ class Envelope:
         Examples
         --------
         >>> env = Envelope.from_limits(0.0, 1.0, 1.0)      # beta = 0 only: H = diag(Ia, Ia, Ip)
-        >>> bool(env.inertia_floor() == min(env.nominal.Ia, env.nominal.Ip))
+        >>> import math
+        >>> math.isclose(env.inertia_floor(), min(env.nominal.Ia, env.nominal.Ip), rel_tol=1e-12)
         True
         """
         beta = np.linspace(0.0, float(self.q_max[1]), int(n_beta))

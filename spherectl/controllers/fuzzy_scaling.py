@@ -241,7 +241,7 @@ def fuzzy_scaling(fis=None, *, e_max, edot_max=None, lam=None, tau_max=None, ref
         the loop past what its sample rate holds.
     damping_max : float, optional
         Largest damping (N m s/rad) the FIS may add near the origin (the presets pass
-        :func:`sampling_damping_limit` less their ``Kv``). When ``edot_max`` is not given it becomes
+        :func:`sampling_damping_limit`). When ``edot_max`` is not given it becomes
         ``max(lam * e_max, fis_slope * tau_max / damping_max)``: the rate universe widens until the
         damping ``fis_slope * tau_max / edot_max`` is within the limit.
 

@@ -137,21 +137,25 @@ def _scaling(g, nominal, dt):
     Sampled (``dt > 0``), the FIS's stiffness and damping near the origin stay within what the sample
     rate holds on the envelope's smallest inertia: unless ``e_max`` is given, it widens until the
     stiffness is within :func:`~spherectl.controllers.fuzzy_scaling.sampling_stiffness_limit`; unless
-    ``edot_max`` is given, it widens past ``lam * e_max`` until the damping plus the switching part's
-    ``Kv`` is within :func:`~spherectl.controllers.fuzzy_scaling.sampling_damping_limit`.
+    ``edot_max`` is given, it widens past ``lam * e_max`` until the damping is within
+    :func:`~spherectl.controllers.fuzzy_scaling.sampling_damping_limit` (half the sampled limit
+    ``2 lambda_min / dt``). ``Kv`` must stay below that limit too, so that the two together stay below the
+    sampled limit; the scaling does not depend on ``Kv`` (a batch over ``switching.Kv`` is the same
+    controller as one built with each ``Kv``).
     """
     env = g["envelope"]
     e_max = env.e_max if g["e_max"] is None else g["e_max"]
     d_lim = sampling_damping_limit(env, 0.0 if dt is True else dt)
-    kv = float(np.max(g.get("Kv", 0.0)))
+    kv = float(np.max(as_vec3(g.get("Kv", 0.0), "Kv", nonnegative=True)))
     if kv >= d_lim:
-        raise ValueError(f"Kv={kv:.4g} N m s/rad alone reaches the sampled loop's damping limit {d_lim:.4g} "
-                         f"(0.5 * 2 * lambda_min(H) / dt over the envelope); lower Kv or the sample time")
+        raise ValueError(f"Kv={kv:.4g} N m s/rad reaches the sampled loop's damping limit {d_lim:.4g} "
+                         f"(0.5 * 2 * lambda_min(H) / dt over the envelope, the FIS taking up to as much again); "
+                         f"lower Kv or the sample time")
     k_lim = sampling_stiffness_limit(env, 0.0 if dt is True else dt) if g["e_max"] is None else np.inf
     return fuzzy_scaling(_fis(g), e_max=e_max, edot_max=g["edot_max"], lam=g["lam"], tau_max=g["tau_max"],
                          envelope=env, margin=check_positive(g["tau_margin"], "tau_margin"),
                          stiffness_max=None if not np.isfinite(k_lim) else k_lim,
-                         damping_max=None if not np.isfinite(d_lim) else d_lim - kv)
+                         damping_max=None if not np.isfinite(d_lim) else d_lim)
 
 
 def _proposed(g, nominal, dt):

@@ -249,7 +249,7 @@ def law_source(kernel):
     >>> from spherectl.controllers import super_twisting
     >>> src, params, axis = law_source(super_twisting(2.0, 5.0, dt=1e-3).kernel)
     >>> params, sorted(axis)
-    (['k1', 'k2', 'Kv', 'dt'], ['Kv', 'k1', 'k2'])
+    (['k1', 'k2', 'Kv', 'sigma', 'dt'], ['Kv', 'k1', 'k2', 'sigma'])
     """
     from ..._law import numba_source, parse_law
 

@@ -479,16 +479,22 @@ def _report(rows, claims, lam_results, lyap, disc, act_rows, quick, T, t0, cap, 
         f"`{k}`: " + ", ".join(f"{g}={_gain_text(v)}" for g, v in vals.items() if v is not None and g != "fis")
         for k, vals in DEFAULT_GAINS.items()) + ".\n")
     from ..controllers import Envelope
-    from ..controllers.presets import BUILDERS
+    from ..controllers.presets import BUILDERS, _scaling
 
     env = Envelope.default()
     for k in FUZZY_PRESETS:
         g = DEFAULT_GAINS[k]
         doc = _plain_doc(BUILDERS[k].__doc__)
-        e_max = float(env.e_max[0]) if g["e_max"] is None else float(np.max(g["e_max"]))
+        e_env = float(env.e_max[0]) if g["e_max"] is None else float(np.max(g["e_max"]))
+        sc_ = _scaling({**g, "envelope": env}, None, 1e-3)   # as built at 1 kHz (sampled-loop caps applied)
+        e_max, edot_max = float(sc_.e_max[0]), float(sc_.edot_max[0])
         s.append(f"- `{k}`: {doc} FIS scaled from the design envelope (`Envelope.default()`, `fuzzy_scaling`): "
-                 f"e_max = {e_max:g} rad, edot_max = lam e_max = {g['lam'] * e_max:g} rad/s, output edge tau_max = "
-                 f"{g['tau_margin']:.3g} x the envelope's needed-torque bound = {env.tau_max(g['tau_margin'])[0]:.3g} N m.\n")
+                 f"output edge tau_max = {g['tau_margin']:.3g} x the envelope's needed-torque bound = "
+                 f"{float(sc_.tau_max[0]):.3g} N m; e_max = {e_max:.4g} rad (the envelope's {e_env:g}"
+                 + (", widened to the 1 kHz stiffness limit" if e_max > e_env * (1 + 1e-12) else "")
+                 + f"), edot_max = {edot_max:.4g} rad/s (lam e_max = {g['lam'] * e_max:.4g}"
+                 + (", widened to the 1 kHz damping limit" if edot_max > g["lam"] * e_max * (1 + 1e-12) else "")
+                 + ").\n")
     s.append("\n## Claims\n\n")
     for c in claims:
         s.append(f"### Claim {c['claim']}: {c['text']}\n\n- Rule: {c['rule']}.\n- Evidence: {c['evidence']}.\n"

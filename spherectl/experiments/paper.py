@@ -155,12 +155,13 @@ LYAPUNOV_MIN_SAMPLES = 100
 def lyapunov_scenario(T=2.0, *, projection=False, offset=LYAPUNOV_OFFSETS[0]):
     """Adaptive proposed controller from a 5 deg error, uncertain plant, no noise (claim 4).
 
-    ``projection=False`` widens the consequent bounds (``theta_bound=100``) so that
-    the projection never acts: the proof (43)-(58) has none, and an active
-    projection breaks the cancellation it relies on. ``True``: the preset's bounds.
+    ``projection=False`` is the proof's law (43)-(58): the consequent bounds widened
+    (``theta_bound=100``) so that the projection never acts, and no leakage on either
+    adaptive part (``leakage=0``, ``leakage_s=0``): the proof has neither, and both break
+    the cancellation it relies on. ``True``: the preset as shipped (bounds and leakage).
     ``offset``: the initial orientation error (deg).
     """
-    gains = {} if projection else {"theta_bound": 100.0}
+    gains = {} if projection else {"theta_bound": 100.0, "leakage": 0.0, "leakage_s": 0.0}
     tag = "preset" if projection else "proof"
     name = f"lyapunov/proposed-adaptive/{tag}" + ("" if tuple(offset) == LYAPUNOV_OFFSETS[0] else
                                                   "/" + ",".join(f"{v:g}" for v in offset))

@@ -406,7 +406,8 @@ def _compile_note():
     except (ImportError, OSError):
         d, cached = None, []
     if not cached:
-        return ("compiling the loop steps (first run only: about a minute, then cached"
+        return ("compiling the loop steps (first run only: the main job's 96 steps took 3 min 40 s on a quiet "
+                "2-core machine, then cached"
                 + (f" in {d}" if d else "") + ")")
     return (f"reusing the {len(cached)} compiled loop steps cached in {d} (a loop structure not among them: "
             "compiling the loop steps (first run only))")

@@ -257,3 +257,37 @@ def test_shipped_presets_smooth_parts_have_sane_margins(name):
     m = preset_margins(name)   # the shipped (tuned) defaults
     assert m["min_pm"] > 45.0 and m["min_gm_up"] > 2.0
     assert m["max_radius"] <= 1.0 + 1e-9  # no unstable closed-loop pole at any default orientation
+
+
+# Issue 20's done-when, on the shipped (tuned) gains: held-out families and plant corners training never used.
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["smc", "smc-bl", "pid", "ctc", "sta", "proposed", "proposed-adaptive",
+                                  "proposed-sta"])
+def test_shipped_gains_hold_every_heldout_and_transfer_run(name):
+    from spherectl.tuning import evaluate_sets, lost_reference
+    from spherectl.tuning.families import family_heldout_sets, transfer_sets
+
+    sets = {**family_heldout_sets(), **transfer_sets()}
+    res = evaluate_sets(name, [{}], sets)
+    assert sum(len(s) for s in sets.values()) == 174
+    lost = {k: np.flatnonzero(lost_reference(m)[0]).tolist() for k, m in res.items() if lost_reference(m).any()}
+    assert lost == {}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, lo, hi, mismatch", [("proposed-adaptive", 0.95, 1.05, 0.05),
+                                                    ("proposed", 0.7, np.inf, np.inf),
+                                                    ("proposed-sta", 0.7, np.inf, np.inf)])
+def test_fuzzy_part_carries_the_needed_torque_on_every_clean_heldout_run(name, lo, hi, mismatch):
+    """needed torque: the true plant's inverse dynamics along the trajectory it moved (Newton: on a clean run
+    it is the applied torque, tests/test_envelope.py); share = RMS(tau_eq) / RMS(needed)."""
+    from spherectl.tuning.compare import torque_shares_on
+    from spherectl.tuning.families import HELDOUT_FAMILIES, family_heldout_sets
+
+    clean = {k: v for k, v in family_heldout_sets().items() if "-clean-" in k}
+    assert {v.family for v in clean.values()} == set(HELDOUT_FAMILIES)
+    sh = torque_shares_on(name, {}, clean)
+    share = np.concatenate([v["share"] for v in sh.values()])
+    mm = np.concatenate([v["mismatch"] for v in sh.values()])
+    assert share.size == 81 and np.all(np.isfinite(share))
+    assert share.min() >= lo and share.max() <= hi and mm.max() <= mismatch, (share.min(), share.max(), mm.max())

@@ -191,6 +191,7 @@ def _fresh(cache, *argv):
     return res
 
 
+@pytest.mark.full
 def test_cold_start(benchmark):
     """First run_batch of a new structure (empty cache), a second N, and a new process after warmup."""
     benchmark.group = "cold start"
@@ -209,6 +210,7 @@ def test_cold_start(benchmark):
     RESULTS[("cold", "after warmup (s)")] = out["after_warmup"]
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("workers", [1, 2])
 def test_dask(benchmark, workers):
     distributed = pytest.importorskip("distributed")
@@ -218,7 +220,9 @@ def test_dask(benchmark, workers):
     local = sc.sim.run_study(loop, 0.01, {"motor.params": perturbed(4)})  # compiled here (and cached on disk)
     with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        sc.sim.run_study(loop, 0.01, {"motor.params": perturbed(4)}, client=client)  # workers load the step
+        # every worker loads the step (one chunk per row, so that each worker gets some) before the timed study
+        client.wait_for_workers(workers)
+        sc.sim.run_study(loop, 0.01, {"motor.params": perturbed(8 * workers)}, chunk_size=1, client=client)
         res = {}
         benchmark.pedantic(lambda: res.setdefault("t", sc.sim.run_study(loop, 4.0, scen, chunk_size=250,
                                                                           client=client)), rounds=1, iterations=1)

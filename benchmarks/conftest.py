@@ -3,9 +3,10 @@
 ``python -m pytest benchmarks --benchmark-only`` collects the ``bench_*.py``
 files once (``python_files`` in ``pyproject.toml`` lists ``bench_*.py``; the hook
 below collects them only where ``python_files`` does not) and
-runs the quick set (a few minutes). Benchmarks marked ``full`` (the main job
-run five times, the tuner, 10,000-run batches, Dask clusters, the compiled
-Monte Carlo) are deselected unless ``--bench-full`` is given. Warm-up is on unless
+runs the quick set (a few minutes; the studies' batches at 2,000 rows). Benchmarks
+marked ``full`` (the main job run five times, the tuner, the cold-start and Dask
+studies, the compiled Monte Carlo) are deselected unless ``--bench-full`` is given,
+which also runs the studies at 10,000 rows. Warm-up is on unless
 ``--benchmark-warmup`` is given explicitly, and a session fixture compiles the
 numba kernels (plant step, FIS) before the first benchmark starts, so that
 compilation never lands in a measured round. Numbers are only comparable as
@@ -54,9 +55,19 @@ def pytest_report_header(config):
     return "benchmarks: quick and full sets"
 
 
+#: Batch sizes of ``bench_studies.py`` in the quick set (the full set, and the README's tables, use 10,000 and
+#: 2,000 rows); an explicit ``SPHERECTL_BENCH_N`` / ``SPHERECTL_BENCH_DASK_N`` wins either way.
+QUICK_STUDY_ROWS = {"SPHERECTL_BENCH_N": "2000", "SPHERECTL_BENCH_DASK_N": "500"}
+
+
 def pytest_configure(config):
-    """Turn pytest-benchmark's warm-up on by default (its own default is on for PyPy only)."""
+    """Turn pytest-benchmark's warm-up on by default (its own default is on for PyPy only); quick-set batch sizes."""
+    import os
+
     config.addinivalue_line("markers", "full: long benchmark, run only with --bench-full")
+    if not config.getoption("--bench-full"):
+        for k, v in QUICK_STUDY_ROWS.items():
+            os.environ.setdefault(k, v)
     given = any(str(a).startswith("--benchmark-warmup") and not str(a).startswith("--benchmark-warmup-iter")
                 for a in config.invocation_params.args)
     if not given and hasattr(config.option, "benchmark_warmup"):

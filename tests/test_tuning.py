@@ -291,3 +291,16 @@ def test_fuzzy_part_carries_the_needed_torque_on_every_clean_heldout_run(name, l
     mm = np.concatenate([v["mismatch"] for v in sh.values()])
     assert share.size == 81 and np.all(np.isfinite(share))
     assert share.min() >= lo and share.max() <= hi and mm.max() <= mismatch, (share.min(), share.max(), mm.max())
+
+
+def test_design_rule_linearises_only_the_builtin_presets(monkeypatch):
+    import spherectl.analysis.linear as lin
+    from spherectl.tuning.space import MARGIN_PRESETS, NO_MARGIN_PRESETS, design_rule
+
+    calls = []
+    monkeypatch.setattr(lin, "preset_margins", lambda name, **kw: calls.append(name) or
+                        {"min_pm": 10.0, "min_gm_up": 1.0, "max_radius": 2.0})
+    assert design_rule("my-own-preset", {"K": 1.0}) and calls == []      # a registered preset: not guessed at
+    assert design_rule("sta", {}) and calls == []                        # no linearisation of |S|^(1/2)
+    assert not design_rule("smc-bl", {}) and calls == ["smc-bl"]         # bad margins refuse the candidate
+    assert "sta" in NO_MARGIN_PRESETS and "sta" not in MARGIN_PRESETS

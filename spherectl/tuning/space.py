@@ -43,7 +43,7 @@ import dataclasses
 import numpy as np
 
 __all__ = ["Bound", "PRESET_BOUNDS", "search_space", "envelope_bounds", "design_rule", "FUZZY_PRESETS", "SWITCHING_SHARE", "equivalent_stiffness",
-           "NO_MARGIN_PRESETS",
+           "NO_MARGIN_PRESETS", "MARGIN_PRESETS",
            "RULE_MIN_PM", "RULE_MIN_GM_UP"]
 
 
@@ -155,6 +155,9 @@ RULE_MIN_GM_UP = 2.0
 #: Presets the margin condition does not apply to, with the reason: super-twisting's ``k1 |S|^(1/2) sign(S)``
 #: has no finite slope at ``S = 0``, so its smooth part has no linearisation to take margins of.
 NO_MARGIN_PRESETS = {"sta": "k1 |S|^(1/2) sign(S) has no finite slope at S = 0 (no linearisation)"}
+#: The built-in presets the margin condition applies to (a preset added with ``register_preset`` may hold
+#: blocks :func:`spherectl.analysis.linear.smooth_part` cannot linearise; the rule does not guess for it).
+MARGIN_PRESETS = ("smc", "smc-bl", "pid", "ctc", "proposed", "proposed-adaptive", "proposed-sta")
 
 
 def design_rule(preset, gains, envelope=None, *, margins=True):
@@ -168,7 +171,8 @@ def design_rule(preset, gains, envelope=None, *, margins=True):
       sampled-loop cap may widen its universes); the ``Kv S`` term adds ``Kv lam``; the rule asks
       ``Kv lam <= SWITCHING_SHARE * stiffness`` (a twentieth), so that the fuzzy part, not the
       switching part, supplies the equivalent torque;
-    * (``margins``; every preset but :data:`NO_MARGIN_PRESETS`) the smooth part of the sampled loop
+    * (``margins``; the built-in presets of :data:`MARGIN_PRESETS`, every one but those of
+      :data:`NO_MARGIN_PRESETS`) the smooth part of the sampled loop
       (1 kHz) at the default analysis orientations has a phase margin of at least
       :data:`RULE_MIN_PM`, an upward gain margin of at least :data:`RULE_MIN_GM_UP` and no
       closed-loop pole outside the unit circle (:func:`spherectl.analysis.linear.preset_margins`):
@@ -195,7 +199,7 @@ def design_rule(preset, gains, envelope=None, *, margins=True):
         stiffness = float(np.min(equivalent_stiffness(ctrl)))
         if not float(np.max(g["Kv"])) * float(np.max(g["lam"])) <= SWITCHING_SHARE * stiffness:
             return False
-    if not margins or preset in NO_MARGIN_PRESETS:
+    if not margins or preset not in MARGIN_PRESETS:
         return True
     from ..analysis.linear import preset_margins
 

@@ -149,6 +149,12 @@ def build_parser():
                    help="run the tuned comparison of every preset (the default: the complete job)")
     t.add_argument("--no-tuned", dest="tuned", action="store_const", const=False,
                    help="skip the tuned comparison (on the NumPy engine it is about two thirds of the time)")
+    h = r.add_mutually_exclusive_group()
+    h.add_argument("--realistic", dest="realistic", action="store_const", const=True, default="auto",
+                   help="run every preset again under realistic sensing and coil drive (default: with numba and "
+                        "without --quick; on NumPy the coil drive costs milliseconds per step)")
+    h.add_argument("--no-realistic", dest="realistic", action="store_const", const=False,
+                   help="skip the realistic condition")
     r.add_argument("--jobs", type=_jobs, default="auto",
                    help="worker processes ('auto': one per CPU; 1: everything in this process); "
                         "the numbers do not depend on it")
@@ -364,7 +370,8 @@ def _reproduce(args, parser):
     from .experiments.reproduce import reproduce
 
     log = (lambda *a: print(*a, file=sys.stderr, flush=True)) if args.json else (lambda *a: print(*a, flush=True))
-    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator, tuned=args.tuned, jobs=args.jobs, log=log)
+    res = reproduce(out, quick=args.quick, actuator=not args.no_actuator, tuned=args.tuned, jobs=args.jobs, log=log,
+                    realistic=getattr(args, "realistic", "auto"))
     if args.json:
         import json
 

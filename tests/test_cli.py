@@ -302,6 +302,12 @@ def test_reproduce_prints_what_it_does_first(tmp_path, capsys, monkeypatch):
     assert main(["reproduce", "--out", str(tmp_path / "r")]) == 0
     assert "spherectl reproduce: writing into" in seen["err"]
     assert seen["kw"]["tuned"] is True  # the complete job by default
+    assert seen["kw"]["realistic"] == "auto"
+    for flag, want in (("--realistic", True), ("--no-realistic", False)):
+        assert main(["reproduce", "--out", str(tmp_path / "r"), flag]) == 0
+        assert seen["kw"]["realistic"] is want
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--realistic", "--no-realistic"])
     assert main(["reproduce", "--out", str(tmp_path / "r"), "--json"]) == 0
     import json
 

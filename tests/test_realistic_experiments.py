@@ -100,3 +100,36 @@ def test_robustness_figure_draws_the_given_numbers():
     assert ax[0].lines[0].get_ydata().tolist() == [1.0, 0.02]
     assert [p.get_height() for p in ax[2].patches] == [0.02, 0.026, 0.018]
     assert ax[1].get_ylim()[0] == 0
+
+
+def test_runs_off_the_reference_start_the_sensor_and_estimator_on_the_plant():
+    from spherectl.experiments.paper import lambda_scenarios
+    from spherectl.experiments.scenario import initial_plant_state
+
+    cases = lambda_scenarios("smc-bl", (20.0,), T=0.05)
+    x0 = initial_plant_state(cases[0])["motor"]
+    resp = R.run_hardware(cases, {}, responses=True)[0]
+    q_meas, v_est = R.M.signal(resp, "q_meas"), R.M.signal(resp, "qdot_est")
+    # the first reading is the plant's start (within the 14-bit quantiser's half step and 4 sigma of the
+    # 0.1 mrad read-out noise), the first velocity estimate its velocity, not the reference's
+    assert np.max(np.abs(q_meas[0] - x0[:3])) < np.pi / 2 ** 14 + 4e-4
+    assert np.max(np.abs(v_est[0] - x0[3:])) < 0.05 * np.max(np.abs(x0[3:]))
+    st = R.hardware_start_states(build_loop(cases[0], disturbance=True, hardware=sc.hardware.realistic(1e-3)),
+                                 x0[None, :])
+    np.testing.assert_array_equal(st["x0.estimator"], np.r_[x0[:3], x0[3:]][None, :])
+
+
+def test_claim3_is_restated_under_realistic_from_its_lambda_sweeps():
+    from spherectl.experiments.paper import claim3_verdict
+    from spherectl.experiments.scenario import CaseResult
+
+    mk = lambda lam, t, u: CaseResult(Case(f"l/{lam}", "smc-bl", gains={"lam": lam}), None,  # noqa: E731
+                                      {"t_conv": t, "unstable": u})
+    lr = {"smc-bl": [mk(2.0, 1.0, False), mk(20.0, 0.1, False), mk(160.0, float("inf"), True)]}
+    assert claim3_verdict(lr)[0] == "holds"
+    rows = [{"controller": c, "condition": k, "hardware": "realistic", "chatter_tv": 1.0, "chatter_hf": 0.9,
+             "rms_e_deg": 0.1} for c in ("smc", "proposed", "proposed-adaptive") for k in ("nominal", "uncertain+noise")]
+    claims = [{"claim": k, "verdict": "does not hold"} for k in (1, 2, 3, 4)]
+    out = {c["claim"]: c for c in R.claims_under_realistic(rows, claims, lr)}
+    assert out[3]["realistic"] == "holds" and out[3]["changed"] is True
+    assert out[4]["realistic"] == "not re-run"

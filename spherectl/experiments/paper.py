@@ -18,7 +18,7 @@ from .scenario import Case, run_many
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
     "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits", "LAMBDA_DT_MAX", "SAMPLING_LAMBDAS",
-    "sampling_limit",
+    "sampling_limit", "claim3_verdict",
     "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "LYAPUNOV_MIN_SAMPLES", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
 ]
 
@@ -246,6 +246,34 @@ def _verdict(ok):
     return "holds" if ok else "does not hold"
 
 
+def claim3_verdict(lam_results):
+    """Claim 3's ``(verdict, evidence)`` from lambda sweeps ``{controller: [results]}`` (each result's
+    ``case.gains["lam"]`` and ``metrics["t_conv"]``, ``metrics["unstable"]``; the rule of
+    :func:`claim_verdicts`)."""
+    parts, ev3 = {}, []
+    for ctrl, res in lam_results.items():
+        lams = [r.case.gains["lam"] for r in res]
+        conv = [r.metrics["t_conv"] for r in res]
+        unst = [r.metrics["unstable"] for r in res]
+        stable = [i for i, u in enumerate(unst) if not u]
+        best = min(conv)
+        a = not unst[0] and conv[0] > best
+        b = unst[-1]
+        c = all(conv[i] * 1.05 >= conv[j] for i, j in zip(stable, stable[1:]))
+        parts[ctrl] = (a, b, c)
+        fastest = lams[int(np.argmin(conv))]
+        ev3.append(f"{ctrl}: " + ", ".join(f"lambda={lam:g} " + ("unstable" if u else f"{t:.3g} s")
+                                           for lam, t, u in zip(lams, conv, unst))
+                   + f"; fastest at lambda={fastest:g}; (a)={a}, (b)={b}, (c)={c}")
+    if all(all(p) for p in parts.values()):
+        v3 = "holds"
+    elif all(p[0] and (p[1] or p[2]) for p in parts.values()):
+        v3 = "partially holds"
+    else:
+        v3 = "does not hold"
+    return v3, " | ".join(ev3)
+
+
 def claim_verdicts(table, lam_results, lyap):
     """Compute each paper claim's verdict from the measured numbers.
 
@@ -283,29 +311,9 @@ def claim_verdicts(table, lam_results, lyap):
                              + f" (torque TV SMC {smc2['chatter_tv']:.4g} vs "
                              + ", ".join(f"{c} {p['chatter_tv']:.4g}" for c, p in props) + " N m/s)"),
                 "verdict": v2})
-    parts, ev3 = {}, []
-    for ctrl, res in lam_results.items():
-        lams = [r.case.gains["lam"] for r in res]
-        conv = [r.metrics["t_conv"] for r in res]
-        unst = [r.metrics["unstable"] for r in res]
-        stable = [i for i, u in enumerate(unst) if not u]
-        best = min(conv)
-        a = not unst[0] and conv[0] > best
-        b = unst[-1]
-        c = all(conv[i] * 1.05 >= conv[j] for i, j in zip(stable, stable[1:]))
-        parts[ctrl] = (a, b, c)
-        fastest = lams[int(np.argmin(conv))]
-        ev3.append(f"{ctrl}: " + ", ".join(f"lambda={lam:g} " + ("unstable" if u else f"{t:.3g} s")
-                                           for lam, t, u in zip(lams, conv, unst))
-                   + f"; fastest at lambda={fastest:g}; (a)={a}, (b)={b}, (c)={c}")
-    if all(all(p) for p in parts.values()):
-        v3 = "holds"
-    elif all(p[0] and (p[1] or p[2]) for p in parts.values()):
-        v3 = "partially holds"
-    else:
-        v3 = "does not hold"
+    v3, ev3 = claim3_verdict(lam_results)
     out.append({"claim": 3, "text": "Large lambda gives a fast but eventually unstable response; small lambda "
-                                    "a slow but stable one.", "evidence": " | ".join(ev3), "verdict": v3})
+                                    "a slow but stable one.", "evidence": ev3, "verdict": v3})
     la = lyap["proof"].metrics
     pooled = (f"{la['runs']} runs pooled, " if la.get("runs", 1) > 1 else "")
     ci = (f" (95 % interval {100 * la['v_fall_cond_lo']:.1f}-{100 * la['v_fall_cond_hi']:.1f} %)"

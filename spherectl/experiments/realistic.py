@@ -28,7 +28,8 @@ from .scenario import Case, build_loop, initial_plant_state, scenario_metrics
 
 __all__ = ["REALISTIC_CONDITIONS", "judge", "robustness", "claims_under_realistic", "hardware_metrics", "realistic_csv",
            "realistic_markdown", "plot_robustness",
-           "realistic_scenarios", "run_hardware", "BITS", "DELAYS", "ESTIMATOR_KINDS"]
+           "realistic_scenarios", "run_hardware", "hardware_start_states", "lambda_sweep_realistic", "BITS", "DELAYS",
+           "ESTIMATOR_KINDS"]
 
 #: (label, inertia error, noise fraction): the comparison-table conditions the claims rest on.
 REALISTIC_CONDITIONS = (("nominal", 0.0, 0.0), ("uncertain+noise", 0.3, 0.4))
@@ -72,13 +73,45 @@ def hardware_metrics(resp, t_start):
     return out
 
 
-def run_hardware(scenarios, hardware=None):
+def hardware_start_states(loop, motor_x0):
+    """``{"x0.<block>": (N, nstates)}``: the sensor's buffer and the estimator's state on the plant's start.
+
+    A loop that starts off the reference must start its measurement chain on the plant, not on the
+    reference (the blocks' default, ``start_signals``): the sensor's latency buffer holds ``q0``; an
+    estimator's first state is ``q0``, its second ``qdot0`` and any further one (Levant's ``z2``) zero.
+    ``motor_x0``: ``(N, 6)`` plant states ``(q, qdot)``.
+    """
+    motor_x0 = np.atleast_2d(np.asarray(motor_x0, float))
+    q0, v0 = motor_x0[:, 0:3], motor_x0[:, 3:6]
+    out = {}
+    for name in ("sensor", "estimator"):
+        labels = [lab[len(name) + 1:] for lab in loop.state_labels if lab.startswith(name + "_")]
+        if not labels:
+            continue
+        ports = list(dict.fromkeys(lab.split("[")[0] for lab in labels))
+        parts = []
+        for k, port_name in enumerate(ports):
+            if name == "sensor":
+                parts.append(q0)                  # every latency slot holds the first reading
+            else:
+                parts.append(q0 if k == 0 else v0 if k == 1 else np.zeros_like(q0))
+        x = np.concatenate(parts, axis=1)
+        if x.shape[1] != len(labels):
+            raise ValueError(f"block {name!r}: {len(labels)} states, expected 3 per port ({ports})")
+        out[f"x0.{name}"] = x
+    return out
+
+
+def run_hardware(scenarios, hardware=None, *, responses=False):
     """Run scenarios of one preset (and one hardware bundle) as one batch; ``[metrics dict]`` in order.
 
     ``hardware``: None (ideal loops) or ``{realistic() overrides}``; a list of
     such dicts (one per scenario) stacks per-scenario hardware parameters
     (e.g. sensor resolutions) when the structures agree. Failed rows get
-    ``status = "failed: ..."`` and infinite metrics.
+    ``status = "failed: ..."`` and infinite metrics. Scenarios that start off the
+    reference (all of a batch) start their sensor and estimator on the plant
+    (:func:`hardware_start_states`). ``responses=True`` returns the responses (None
+    for a failed row) instead of the metrics.
     """
     from ..hardware import realistic
     from ..sim.batch import run_batch
@@ -89,13 +122,19 @@ def run_hardware(scenarios, hardware=None):
     loops = [build_loop(s, disturbance=True, hardware=None if h is None else realistic(s.dt, **h))
              for s, h in zip(scenarios, hws)]
     loop, scen = stack_loops(loops)
-    x0s = [initial_plant_state(s) for s in scenarios]
-    if any(x is not None for x in x0s):
-        raise ValueError("run_hardware: scenarios must start on the reference (the estimators start there)")
     if not scen:
         scen = {"motor.params": [s.plant_params for s in scenarios]}
+    x0s = [initial_plant_state(s) for s in scenarios]
+    if any(x is not None for x in x0s):
+        if any(x is None for x in x0s):
+            raise ValueError("run_hardware: scenarios of one batch start all on the reference or all off it")
+        motor = np.array([x["motor"] for x in x0s])
+        scen["x0.motor"] = motor
+        scen.update(hardware_start_states(loop, motor))
     with np.errstate(over="raise", invalid="raise"):
         res = run_batch(loop, scenarios[0].T, scen, keep=True, metrics=False)
+    if responses:
+        return [res.response(i) if res.status[i] == "ok" else None for i in range(len(scenarios))]
     out = []
     for i, s in enumerate(scenarios):
         if res.status[i] != "ok":
@@ -150,8 +189,9 @@ def robustness(preset="proposed", *, T=4.0, t_start=2.0, condition="nominal"):
     return out
 
 
-def claims_under_realistic(rows, claims):
-    """Claims 1 and 2 restated on the realistic rows of :func:`judge`; the others carried over, marked.
+def claims_under_realistic(rows, claims, lam_results=None):
+    """Claims 1 and 2 restated on the realistic rows of :func:`judge`, claim 3 on ``lam_results``
+    (:func:`lambda_sweep_realistic`) when given; the others carried over, marked.
 
     Parameters
     ----------
@@ -182,10 +222,55 @@ def claims_under_realistic(rows, claims):
     ev2 = f"RMS error: SMC {smc2['rms_e_deg']:.4g} deg vs " + ", ".join(f"{c} {p['rms_e_deg']:.4g} deg" for c, p in ps)
     out = [{"claim": 1, "ideal": ideal.get(1), "realistic": v1, "changed": ideal.get(1) != v1, "evidence": ev1},
            {"claim": 2, "ideal": ideal.get(2), "realistic": v2, "changed": ideal.get(2) != v2, "evidence": ev2}]
-    for k in sorted(set(ideal) - {1, 2}):
+    done = {1, 2}
+    if lam_results is not None and 3 in ideal:
+        from .paper import claim3_verdict
+
+        v3, ev3 = claim3_verdict(lam_results)
+        out.append({"claim": 3, "ideal": ideal[3], "realistic": v3, "changed": ideal[3] != v3,
+                    "evidence": "true error, sensor and estimator started on the plant; " + ev3.replace(" | ", "; ")})
+        done.add(3)
+    for k in sorted(set(ideal) - done):
         out.append({"claim": k, "ideal": ideal[k], "realistic": "not re-run", "changed": None,
-                    "evidence": "its runs start off the reference (lambda sweep, Lyapunov check) and measure the "
-                                "true surface; not repeated under realistic sensing here"})
+                    "evidence": ("the Lyapunov check needs the true surface and the proof's exact equivalent; not "
+                                 "repeated under realistic sensing" if k == 4 else
+                                 "its runs start off the reference (lambda sweep) and measure the true surface; "
+                                 "not repeated under realistic sensing here")})
+    return out
+
+
+def lambda_sweep_realistic(controllers=None, lambdas=None, *, T=4.0):
+    """Claim 3's lambda sweeps under ``realistic`` (:func:`~spherectl.experiments.paper.lambda_scenarios`,
+    5 deg off and on the true surface, nominal plant), judged on the *true* error ``qd - q``.
+
+    The sensor's buffer and the estimator start on the plant (:func:`hardware_start_states`), so the
+    controller sees the start it would on a bench. Returns ``{controller: [CaseResult]}`` whose
+    ``metrics`` hold ``t_conv``, ``t_ideal``, ``final_e_deg`` and ``unstable`` as
+    :func:`~spherectl.experiments.paper.convergence_evidence` defines them.
+    """
+    from ..analysis.metrics import time_to_band
+    from .paper import CONV_BAND_DEG, LAMBDA_CONTROLLERS, LAMBDA_OFFSET_DEG, LAMBDAS, lambda_scenarios
+    from .scenario import CaseResult
+
+    controllers = LAMBDA_CONTROLLERS if controllers is None else controllers
+    lambdas = LAMBDAS if lambdas is None else lambdas
+    out = {}
+    for ctrl in controllers:
+        cases = lambda_scenarios(ctrl, lambdas, T=T)
+        res = []
+        for case, resp in zip(cases, run_hardware(cases, {}, responses=True)):
+            lam = float(case.gains["lam"])
+            t_ideal = float(np.log(LAMBDA_OFFSET_DEG / CONV_BAND_DEG) / lam)
+            if resp is None:
+                m = {"t_conv": float("inf"), "t_ideal": t_ideal, "final_e_deg": float("inf"), "unstable": True}
+            else:
+                e = np.degrees(M.signal(resp, "qd") - M.signal(resp, "q"))
+                final = float(np.max(np.abs(e[-1])))
+                t_conv = float(time_to_band(resp.time, e, CONV_BAND_DEG))
+                m = {"t_conv": t_conv, "t_ideal": t_ideal, "final_e_deg": final,
+                     "unstable": bool(final > np.max(np.abs(e[0])) or not np.isfinite(t_conv))}
+            res.append(CaseResult(case, None, m))
+        out[ctrl] = res
     return out
 
 

@@ -236,6 +236,7 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
         for p in PRESETS:
             tasks.append(rt.Task(f"realistic/{p}", rt.realistic_task, (p, rT, rt0), 2.0))
         tasks.append(rt.Task("robustness", rt.robustness_task, ("proposed", rT, rt0, str(out)), 3.0))
+        tasks.append(rt.Task("realistic-lambda", rt.realistic_lambda_task, (1.0 if quick else 4.0,), 2.0))
 
     def done(key, res):
         if key.startswith("table/"):
@@ -311,7 +312,8 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
         real_rows = [r for k in got if k.startswith("realistic/") for r in got[k]]
         (out / "realistic.csv").write_text(realistic_csv(real_rows))
         files.append(str(out / "realistic.csv"))
-        real_md = realistic_markdown(real_rows, got["robustness"]["curves"], claims_under_realistic(real_rows, claims))
+        restated = claims_under_realistic(real_rows, claims, got.get("realistic-lambda"))
+        real_md = realistic_markdown(real_rows, got["robustness"]["curves"], restated)
     (out / "report.md").write_text(report + real_md + tuned_md + "\n"
                                    + provenance_markdown(time.perf_counter() - start))
     files.append(str(out / "report.md"))

@@ -282,6 +282,13 @@ def realistic_task(preset, T, t_start):
     return judge([preset], T=T, t_start=t_start)
 
 
+def realistic_lambda_task(T):
+    """Claim 3's lambda sweeps under ``realistic`` (:func:`~spherectl.experiments.realistic.lambda_sweep_realistic`)."""
+    from .realistic import lambda_sweep_realistic
+
+    return lambda_sweep_realistic(T=T)
+
+
 def robustness_task(preset, T, t_start, out):
     """Robustness curves of one preset (bits, delay, estimator) and their figure."""
     from ..plotting import save_figure

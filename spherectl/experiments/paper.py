@@ -18,7 +18,7 @@ from .scenario import Case, run_many
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
     "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits", "LAMBDA_DT_MAX", "SAMPLING_LAMBDAS",
-    "sampling_limit", "claim3_verdict",
+    "sampling_limit", "claim3_verdict", "convergence_from_error",
     "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "LYAPUNOV_MIN_SAMPLES", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
 ]
 
@@ -98,17 +98,26 @@ def convergence_evidence(result):
     orientation), ends with an error larger than its initial one, or has not
     converged into the band by the horizon.
     """
-    from ..analysis.metrics import signal, time_to_band
+    from ..analysis.metrics import signal
 
     lam = float(np.max(result.case.gains.get("lam", 0.0)))
-    t_ideal = float(np.log(LAMBDA_OFFSET_DEG / CONV_BAND_DEG) / lam) if lam > 0 else float("nan")
     if result.response is None:
+        return convergence_from_error(None, None, lam)
+    return convergence_from_error(result.response.time, np.degrees(signal(result.response, "e")), lam)
+
+
+def convergence_from_error(t, e_deg, lam):
+    """:func:`convergence_evidence` of an error history ``e_deg`` (deg, ``(n, 3)``) over ``t`` on a sweep
+    with slope ``lam``; ``t`` None: a failed run."""
+    from ..analysis.metrics import time_to_band
+
+    t_ideal = float(np.log(LAMBDA_OFFSET_DEG / CONV_BAND_DEG) / lam) if lam > 0 else float("nan")
+    if t is None:
         return {"t_conv": float("inf"), "t_ideal": t_ideal, "final_e_deg": float("inf"), "unstable": True}
-    e = np.degrees(signal(result.response, "e"))
-    final = float(np.max(np.abs(e[-1])))
-    t_conv = float(time_to_band(result.response.time, e, CONV_BAND_DEG))
+    final = float(np.max(np.abs(e_deg[-1])))
+    t_conv = float(time_to_band(t, e_deg, CONV_BAND_DEG))
     return {"t_conv": t_conv, "t_ideal": t_ideal, "final_e_deg": final,
-            "unstable": bool(final > np.max(np.abs(e[0])) or not np.isfinite(t_conv))}
+            "unstable": bool(final > np.max(np.abs(e_deg[0])) or not np.isfinite(t_conv))}
 
 
 def lambda_limits(results, *, follow=0.25):

@@ -248,8 +248,7 @@ def lambda_sweep_realistic(controllers=None, lambdas=None, *, T=4.0):
     ``metrics`` hold ``t_conv``, ``t_ideal``, ``final_e_deg`` and ``unstable`` as
     :func:`~spherectl.experiments.paper.convergence_evidence` defines them.
     """
-    from ..analysis.metrics import time_to_band
-    from .paper import CONV_BAND_DEG, LAMBDA_CONTROLLERS, LAMBDA_OFFSET_DEG, LAMBDAS, lambda_scenarios
+    from .paper import LAMBDA_CONTROLLERS, LAMBDAS, convergence_from_error, lambda_scenarios
     from .scenario import CaseResult
 
     controllers = LAMBDA_CONTROLLERS if controllers is None else controllers
@@ -260,16 +259,8 @@ def lambda_sweep_realistic(controllers=None, lambdas=None, *, T=4.0):
         res = []
         for case, resp in zip(cases, run_hardware(cases, {}, responses=True)):
             lam = float(case.gains["lam"])
-            t_ideal = float(np.log(LAMBDA_OFFSET_DEG / CONV_BAND_DEG) / lam)
-            if resp is None:
-                m = {"t_conv": float("inf"), "t_ideal": t_ideal, "final_e_deg": float("inf"), "unstable": True}
-            else:
-                e = np.degrees(M.signal(resp, "qd") - M.signal(resp, "q"))
-                final = float(np.max(np.abs(e[-1])))
-                t_conv = float(time_to_band(resp.time, e, CONV_BAND_DEG))
-                m = {"t_conv": t_conv, "t_ideal": t_ideal, "final_e_deg": final,
-                     "unstable": bool(final > np.max(np.abs(e[0])) or not np.isfinite(t_conv))}
-            res.append(CaseResult(case, None, m))
+            e = None if resp is None else np.degrees(M.signal(resp, "qd") - M.signal(resp, "q"))  # the true error
+            res.append(CaseResult(case, None, convergence_from_error(None if resp is None else resp.time, e, lam)))
         out[ctrl] = res
     return out
 

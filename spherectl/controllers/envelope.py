@@ -289,15 +289,18 @@ class Envelope:
         >>> math.isclose(env.inertia_floor(), min(env.nominal.Ia, env.nominal.Ip), rel_tol=1e-12)
         True
         """
-        beta = np.linspace(0.0, float(self.q_max[1]), int(n_beta))
-        c2, s2 = np.cos(beta) ** 2, np.sin(beta) ** 2
-        best = np.inf
-        for Ia in self.Ia_range:
-            for Ip in self.Ip_range:
-                t = Ia * c2 + Ip * s2 + Ip
-                lo = 2 * Ia * Ip * c2 / (t + np.sqrt(np.maximum(t * t - 4 * Ia * Ip * c2, 0.0)))  # stable form
-                best = min(best, float(lo.min()), Ia)
-        return best
+        key = ("inertia_floor", int(n_beta))
+        if key not in self._cache:
+            beta = np.linspace(0.0, float(self.q_max[1]), int(n_beta))
+            c2, s2 = np.cos(beta) ** 2, np.sin(beta) ** 2
+            best = np.inf
+            for Ia in self.Ia_range:
+                for Ip in self.Ip_range:
+                    t = Ia * c2 + Ip * s2 + Ip
+                    lo = 2 * Ia * Ip * c2 / (t + np.sqrt(np.maximum(t * t - 4 * Ia * Ip * c2, 0.0)))  # stable form
+                    best = min(best, float(lo.min()), Ia)
+            self._cache[key] = best
+        return self._cache[key]
 
     def tau_max(self, margin=1.0):
         """The fuzzy compensators' output edge: ``margin`` times the largest axis' :meth:`torque_bound`, (3,)."""

@@ -36,12 +36,12 @@ if TYPE_CHECKING:  # annotations only (not imported at run time)
     from ..motor.params import MotorParams
 
 import dataclasses
-
-import numpy as np
 import functools
 import numbers
 import warnings
 from collections.abc import Sequence
+
+import numpy as np
 
 from .adaptive import adaptive_switching
 from .adaptive_fuzzy import adaptive_fuzzy_equivalent
@@ -145,13 +145,14 @@ def _scaling(g, nominal, dt):
     """
     env = g["envelope"]
     e_max = env.e_max if g["e_max"] is None else g["e_max"]
-    d_lim = sampling_damping_limit(env, 0.0 if dt is True else dt)
+    dt_s = 0.0 if dt is True else dt   # python-control's dt=True (sampled, period unspecified): no limit
+    d_lim = sampling_damping_limit(env, dt_s)
     kv = float(np.max(as_vec3(g.get("Kv", 0.0), "Kv", nonnegative=True)))
     if kv >= d_lim:
         raise ValueError(f"Kv={kv:.4g} N m s/rad reaches the sampled loop's damping limit {d_lim:.4g} "
                          f"(0.5 * 2 * lambda_min(H) / dt over the envelope, the FIS taking up to as much again); "
                          f"lower Kv or the sample time")
-    k_lim = sampling_stiffness_limit(env, 0.0 if dt is True else dt) if g["e_max"] is None else np.inf
+    k_lim = sampling_stiffness_limit(env, dt_s) if g["e_max"] is None else np.inf
     return fuzzy_scaling(_fis(g), e_max=e_max, edot_max=g["edot_max"], lam=g["lam"], tau_max=g["tau_max"],
                          envelope=env, margin=check_positive(g["tau_margin"], "tau_margin"),
                          stiffness_max=None if not np.isfinite(k_lim) else k_lim,

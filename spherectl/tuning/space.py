@@ -95,18 +95,18 @@ def envelope_bounds(preset, envelope=None):
     k1f, k2f = sta_gains(dtau * w_env / env.nominal.Ia, inertia=env.nominal.Ia)
     cap = RESIDUAL_SHARE * tau                      # the fuzzy presets' switching amplitude ceiling
     # Kv: at most half the sampled loop's damping limit at 1 kHz (the FIS takes the rest, presets._scaling)
-    _KV = Bound(1e-3, 0.5 * sampling_damping_limit(env, 1e-3), True)
+    kv = Bound(1e-3, 0.5 * sampling_damping_limit(env, 1e-3), True)
     b = {
         "smc": {"lam": _LAM, "K": Bound(dtau, 0.05, True)},
         "smc-bl": {"lam": _LAM, "K": Bound(dtau, 0.05, True), "phi": Bound(1e-3, 1.0, True)},
-        "proposed": {"lam": _LAM, "K": Bound(1e-6, cap, True), "Kv": _KV, "tau_margin": _MARGIN},
-        "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-6, cap, True), "Kv": _KV,
+        "proposed": {"lam": _LAM, "K": Bound(1e-6, cap, True), "Kv": kv, "tau_margin": _MARGIN},
+        "proposed-adaptive": {"lam": _LAM, "K0": Bound(1e-6, cap, True), "Kv": kv,
                               "gamma": Bound(0.1, 1000.0, True), "tau_margin": _MARGIN},
         "pid": {"kp": Bound(0.01, 10.0, True), "ki": Bound(0.01, 100.0, True), "kd": Bound(1e-3, 1.0, True)},
         "ctc": {"omega": Bound(2.0, 400.0, True), "zeta": Bound(0.2, 3.0)},
         "sta": {"lam": _LAM, "k1": Bound(k1f, 0.1, True), "k2": Bound(k2f, 1.0, True)},
         "proposed-sta": {"lam": _LAM, "k1": Bound(1e-5, 20 * cap, True), "k2": Bound(1e-6, cap * w_env, True),
-                         "Kv": _KV, "tau_margin": _MARGIN},
+                         "Kv": kv, "tau_margin": _MARGIN},
     }
     if preset is None:
         return b

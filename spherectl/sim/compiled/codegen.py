@@ -27,6 +27,7 @@ writable); see :func:`cache_dir`. Delete it to clear the cache. A compile
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
@@ -45,6 +46,21 @@ def _imp(ref, alias):
     return f"from {mod} import {name} as {alias}"
 
 
+@functools.lru_cache(maxsize=None)
+def _twin_modules():
+    """Every hand-twin module of the package (``_twin*``, ``_numba*``), found once per process: a twin may
+    call another module's twins, so a change to any of them regenerates the step and a step never links a
+    twin that changed under it."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = []
+    for dirpath, _, files in os.walk(root):
+        for fn in files:
+            if fn.endswith(".py") and (fn.startswith("_twin") or fn.startswith("_numba")):
+                rel = os.path.relpath(os.path.join(dirpath, fn[:-3]), os.path.dirname(root))
+                out.append(rel.replace(os.sep, "."))
+    return tuple(sorted(out))
+
+
 def _fingerprint(spec):
     """Hash of the source files of every twin module the step uses (and of the compiled kernels they call).
 
@@ -52,15 +68,7 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.sim.metrics_kernels", "spherectl._law", __name__}
-    # every hand-twin module of the package (a twin may call another module's twins: a change to any of them
-    # regenerates the step, so a step never links a twin that changed under it)
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    for dirpath, _, files in os.walk(root):
-        for fn in files:
-            if fn.endswith(".py") and (fn.startswith("_twin") or fn.startswith("_numba")):
-                rel = os.path.relpath(os.path.join(dirpath, fn[:-3]), os.path.dirname(root))
-                mods.add(rel.replace(os.sep, "."))
+    mods = {"spherectl.sim.metrics_kernels", "spherectl._law", __name__, *_twin_modules()}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:

@@ -304,6 +304,7 @@ def test_shared_source_equals_per_row_source(compiled):
     cl_rows = compile_loop(fl)
     assert [b.shared for b in cl.spec.blocks if b.name == "reference"] == [True]
     assert [b.shared for b in cl_rows.spec.blocks if b.name == "reference"] == [False]
+    assert cl_rows._step is cl._step  # sharing is a run-time argument: one compiled step serves both
     t = time_grid(loop, 0.2)
     X0 = np.tile(initial_state(loop), (n, 1))
     a = cl.run_block(t, X0.copy(), np.arange(cl.ny), last=True)[0]

@@ -32,7 +32,7 @@ _add("spherectl.controllers._twin_model", ["controllers/_adaptive.c"], "adaptive
 _add("spherectl.controllers._twin_fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_mamdani_output")
 _add("spherectl.controllers._twin_fuzzy", [_MAM, "controllers/_fuzzy_equivalent.c"], "fuzzy_lookup_output")  # one file holds both
 _add("spherectl.controllers._twin_adaptive_fuzzy", ["controllers/_adaptive_fuzzy.c"], "adaptive_fuzzy_output", "adaptive_fuzzy_update")
-_add("spherectl.signals._twin", ["signals/_sources.c"], "circle_output", "step_output", "ramp_output", "sine_output",
+_add("spherectl.signals._twin", ["signals/_sources.c"], "reference_output", "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
 
 _TEXT: dict[str, str] = {}

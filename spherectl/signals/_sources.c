@@ -94,6 +94,21 @@ SC_FN void sc_sine_output(double t, const sc_real *x, const sc_real *u, sc_real 
     }
 }
 
+/* Any reference from its packed fields (kind 0 circle, 1 step, 2 ramp, 3 sine), as reference_output. */
+SC_FN void sc_reference_output(double t, const sc_real *x, const sc_real *u, sc_real *y, int64_t kind, sc_arr F,
+                               sc_buf sc)
+{
+    sc_arr a = {F.d, 3, 1}, b = {F.d + 3, 3, 1}, c = {F.d + 6, 3, 1}, d = {F.d + 9, 3, 1};
+    if (kind == 0)
+        sc_circle_output(t, x, u, y, F.d[0], F.d[1], F.d[2], F.d[3], sc);
+    else if (kind == 1)
+        sc_step_output(t, x, u, y, a, b, c, d);
+    else if (kind == 2)
+        sc_ramp_output(t, x, u, y, a, b, c, d);
+    else
+        sc_sine_output(t, x, u, y, a, b, c, d);
+}
+
 /* ---- counter-based noise (spherectl.signals.noise) */
 
 SC_FN uint64_t sc_splitmix(uint64_t z)

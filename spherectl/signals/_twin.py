@@ -15,7 +15,7 @@ import numpy as np
 from spherectl.signals.disturbance import (SAMPLE_EPS, NoiseKernel, SineDisturbanceKernel, StepDisturbanceKernel)
 from spherectl.sim.compiled.registry import Param, Twin
 
-__all__ = ["circle_output", "step_output", "ramp_output", "sine_output", "noise_output", "normal3",
+__all__ = ["reference_output", "REFERENCE_KINDS", "circle_output", "step_output", "ramp_output", "sine_output", "noise_output", "normal3",
            "splitmix", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output"]
 
 
@@ -157,15 +157,57 @@ def _fields(names, tail):
     return lambda k, n: [Param(getattr(k, f), tail=tail) for f in names]
 
 
-TWIN_CIRCLE = Twin(
-    functions=lambda k: (circle_output, None),
-    params=lambda k, n: _fields(("radius", "omega", "spin_rate", "phase"), ())(k, n) + [Param.scratch((3,))])
-TWIN_STEP = Twin(functions=lambda k: (step_output, None),
-                               params=_fields(("amplitude", "t0", "rise_time", "initial"), (3,)))
-TWIN_RAMP = Twin(functions=lambda k: (ramp_output, None),
-                               params=_fields(("rate", "t0", "smoothing", "initial"), (3,)))
-TWIN_SINE = Twin(functions=lambda k: (sine_output, None),
-                               params=_fields(("amplitude", "frequency", "phase", "offset"), (3,)))
+# ---------------------------------------------------------------- one twin for every reference
+
+#: reference kinds of :func:`reference_output`: kernel class name -> (code, fields, tail of each field)
+REFERENCE_KINDS = {
+    "CircleKernel": (0, ("radius", "omega", "spin_rate", "phase"), ()),
+    "StepKernel": (1, ("amplitude", "t0", "rise_time", "initial"), (3,)),
+    "RampKernel": (2, ("rate", "t0", "smoothing", "initial"), (3,)),
+    "SineKernel": (3, ("amplitude", "frequency", "phase", "offset"), (3,)),
+}
+#: length of the packed field vector of :func:`reference_output`
+REFERENCE_FIELDS = 12
+
+
+@numba.njit(cache=True)
+def reference_output(t, x, u, y, kind, F, sc):
+    """Any reference (circle, step, ramp, sine: ``kind`` 0..3) from its fields packed in ``F``.
+
+    One twin for the four kinds: a loop's compiled step does not depend on which reference it
+    follows, so the circle, sine and step families of a study share one compiled step. The kind's
+    own function is called with the same values, so its numbers are unchanged.
+    """
+    if kind == 0:
+        circle_output(t, x, u, y, F[0], F[1], F[2], F[3], sc)
+    elif kind == 1:
+        step_output(t, x, u, y, F[0:3], F[3:6], F[6:9], F[9:12])
+    elif kind == 2:
+        ramp_output(t, x, u, y, F[0:3], F[3:6], F[6:9], F[9:12])
+    else:
+        sine_output(t, x, u, y, F[0:3], F[3:6], F[6:9], F[9:12])
+
+
+def _reference_params(k, n):
+    kind, fields, tail = REFERENCE_KINDS[type(k).__name__]
+    vals = [np.asarray(getattr(k, f), dtype=float) for f in fields]
+    rows = {v.shape[0] for v in vals if v.ndim > len(tail)}  # fields stacked over scenarios
+    if not rows:
+        F = np.concatenate([v.reshape(-1) for v in vals])
+        F = np.concatenate([F, np.zeros(REFERENCE_FIELDS - F.size)])
+    else:
+        m = max(rows)
+        F = np.zeros((m, REFERENCE_FIELDS))
+        j = 0
+        for v in vals:
+            w = np.broadcast_to(v, (m,) + tail).reshape(m, -1)
+            F[:, j:j + w.shape[1]] = w
+            j += w.shape[1]
+    return [Param(np.int64(kind), dtype=np.int64), Param(F, tail=(REFERENCE_FIELDS,)), Param.scratch((3,))]
+
+
+#: the twin of :class:`~spherectl.signals.references.CircleKernel`, ``StepKernel``, ``RampKernel``, ``SineKernel``
+TWIN_REFERENCE = Twin(functions=lambda k: (reference_output, None), params=_reference_params)
 TWIN_NOISE = Twin(
     functions=lambda k: (noise_output, None),
     params=lambda k, n: [Param(k.power, tail=(3,)), Param(k.seed, dtype=np.uint64), Param(float(k.sample_time)),

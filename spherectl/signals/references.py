@@ -161,7 +161,7 @@ class CircleKernel(SignalKernel):
       ``beta_ddot = -omega^2 s c^2 cos(theta) / E^(3/2)``;
     * ``gamma = spin_rate t``, ``gamma_dot = spin_rate``, ``gamma_ddot = 0``.
     """
-    twin = "spherectl.signals._twin:TWIN_CIRCLE"  # hand twin, loaded lazily
+    twin = "spherectl.signals._twin:TWIN_REFERENCE"  # hand twin (one for every reference), loaded lazily
 
     radius: Any = param(rule="positive", below=float(np.pi / 2 - CIRCLE_MARGIN),
                         doc="cone half-angle (rad), below pi/2 - CIRCLE_MARGIN: the circle reaches beta = radius "
@@ -254,7 +254,7 @@ def circle(radius, period, *, spin_rate=0.0, phase=0.0, name="reference", dt=0):
 @dataclasses.dataclass(frozen=True)
 class StepKernel(SignalKernel):
     """``q_d = initial + amplitude * h((t - t0) / rise_time)``, ``h`` the quintic smoothstep."""
-    twin = "spherectl.signals._twin:TWIN_STEP"  # hand twin, loaded lazily
+    twin = "spherectl.signals._twin:TWIN_REFERENCE"  # hand twin (one for every reference), loaded lazily
 
     amplitude: Any = param(axis=True, rule="finite")
     t0: Any = param(axis=True, rule="finite")
@@ -306,7 +306,7 @@ def step(amplitude, *, t0=0.0, rise_time=0.5, initial=0.0, name="reference", dt=
 @dataclasses.dataclass(frozen=True)
 class RampKernel(SignalKernel):
     """Ramp whose slope rises from 0 to ``rate`` along a quintic smoothstep of width ``smoothing``."""
-    twin = "spherectl.signals._twin:TWIN_RAMP"  # hand twin, loaded lazily
+    twin = "spherectl.signals._twin:TWIN_REFERENCE"  # hand twin (one for every reference), loaded lazily
 
     rate: Any = param(axis=True, rule="finite")
     t0: Any = param(axis=True, rule="finite")
@@ -363,7 +363,7 @@ def ramp(rate, *, t0=0.0, smoothing=0.0, initial=0.0, name="reference", dt=0):
 @dataclasses.dataclass(frozen=True)
 class SineKernel(SignalKernel):
     """``q_d = offset + amplitude * sin(2 pi frequency t + phase)`` per axis."""
-    twin = "spherectl.signals._twin:TWIN_SINE"  # hand twin, loaded lazily
+    twin = "spherectl.signals._twin:TWIN_REFERENCE"  # hand twin (one for every reference), loaded lazily
 
     amplitude: Any = param(axis=True, rule="finite")
     frequency: Any = param(axis=True, rule="nonnegative")

@@ -8,7 +8,8 @@ the state, loops over the time points of a block of steps:
    each block's own ``check``),
 2. block outputs ``Y_k`` in evaluation order (sources evaluated in place;
    sources with unbatched parameters once per time point for all rows, before
-   the row loop),
+   the row loop: whether a source is shared is an argument of the step, not
+   part of its structure, so one compiled step serves both),
 3. a non-finite check of ``Y_k``, recording of the requested columns,
 4. unless this is the final step, ``x_{k+1}`` from every stateful block's update.
 
@@ -105,6 +106,8 @@ def step_source(spec, parallel):
                 args.append(f"P{b}_{a}")
         if blk.gather[0] == "matrix":
             args.append(f"M{b}")
+        if blk.shareable:
+            args.append(f"SH{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
     L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather"]
@@ -114,8 +117,10 @@ def step_source(spec, parallel):
           "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
           "    MC = mcols.shape[0] // 2", "    mtile = MW.shape[0] > 0", "    E0 = np.empty(0)"]
     # shared sources (unbatched time-only blocks): once per time point, for every row
+    # a shareable source is shared at run time (argument SH<b>): one compiled step serves a reference
+    # stacked over the rows and one that is the same for all of them
     for b, blk in enumerate(spec.blocks):
-        if blk.shared:
+        if blk.shareable:
             ps = []
             for a, (kind, dt, nd, row) in enumerate(blk.params):
                 if kind == "scratch":
@@ -125,8 +130,8 @@ def step_source(spec, parallel):
                 else:
                     ps.append(f"P{b}_{a}" if kind == "static" else (f"P{b}_{a}[0:1]" if row == "slice" else f"P{b}_{a}[0]"))
             ny_b = blk.ys[1] - blk.ys[0]
-            L += [f"    S{b} = np.empty((nb, {ny_b}))", "    for j in range(nb):",
-                  f"        out{b}(tb[j], E0, E0, S{b}[j]" + "".join(", " + p for p in ps) + ")"]
+            L += [f"    S{b} = np.empty((nb if SH{b} else 0, {ny_b}))", f"    if SH{b}:", "        for j in range(nb):",
+                  f"            out{b}(tb[j], E0, E0, S{b}[j]" + "".join(", " + p for p in ps) + ")"]
     L += [f"    for r in {rng}(r0, r1):",
           f"        xr = np.empty({NX})", f"        xn = np.empty({NX})", f"        Y = np.zeros({NY})",
           "        me = np.empty(MC)", "        mtau = np.empty(MC)", "        MD = np.empty((nb if mon else 0, MC))",
@@ -183,8 +188,9 @@ def step_source(spec, parallel):
 
     for b in spec.order:
         blk = spec.blocks[b]
-        if blk.shared:
-            L += [f"{J}for i in range({blk.ys[1] - blk.ys[0]}):", f"{J}    yv{b}[i] = S{b}[j, i]"]
+        if blk.shareable:
+            L += [f"{J}if SH{b}:", f"{J}    for i in range({blk.ys[1] - blk.ys[0]}):", f"{J}        yv{b}[i] = S{b}[j, i]",
+                  f"{J}else:", f"{J}    out{b}(t, xv{b}, uv{b}, yv{b}{call[b]})"]
             continue
         L += gather(b)
         L.append(f"{J}out{b}(t, xv{b}, uv{b}, yv{b}{call[b]})")

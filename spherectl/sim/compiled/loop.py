@@ -77,6 +77,8 @@ class CompiledLoop:
                         args.append(v)
                 if blk.gather[0] == "matrix":
                     args.append(vals[-1])
+                if blk.shareable:
+                    args.append(np.bool_(blk.shared))
             # read-only views throughout: the unbatched loop's arrays are frozen (read-only) while a
             # re-stacked spec's are fresh, and numba types the two differently. One type for every N:
             # the one compiled step serves every batch size without a second compilation.

@@ -62,7 +62,10 @@ class BlockSpec:
     gather: tuple          # ("slice", a, b) | ("index", (i0, i1, ...)) | ("matrix", (cols...), nu)
     params: tuple          # per argument: (kind, dtype, ndim of one row, row) — values live in LoopSpec.values
     nu: int
-    shared: bool = False   # a time-only source with unbatched parameters: evaluated once per time point
+    shareable: bool = False  # a time-only source (no states, no inputs): the step can evaluate it once per time point
+    # ... and it is shared in this spec (its parameters are not stacked over scenarios): a run-time argument of the
+    # step, not part of the structure (excluded from equality), so one compiled step serves both cases
+    shared: bool = dataclasses.field(default=False, compare=False)
 
     @property
     def nx(self):
@@ -118,7 +121,7 @@ def loop_spec(fused, n=1):
     ...                       sc.controller("smc-bl", dt=dt))
     >>> spec = loop_spec(sc.sim.FusedLoop(loop))
     >>> [(b.name, b.output.split(":")[1]) for b in spec.blocks][:3]   # error, surface: twins generated from laws
-    [('reference', 'circle_output'), ('error', 'output'), ('surface', 'output')]
+    [('reference', 'reference_output'), ('error', 'output'), ('surface', 'output')]
     >>> spec.blocks[1].output.startswith("spherectl_law_")
     True
     >>> [spec.blocks[i].name for i in spec.order][:2], spec.blocks[0].shared
@@ -149,15 +152,15 @@ def loop_spec(fused, n=1):
             vals.append(a)
             ndim = a.ndim if p.kind == "static" else a.ndim - 1
             desc.append((p.kind, a.dtype.str, ndim, p.row))
+        shareable = bool(i in fused.sources and nxi == 0 and nu == 0)
         if Mt is not None:  # the input matrix of a weighted gather: the last value, not a twin argument
             vals.append(Mt)
         blocks.append(BlockSpec(
             name=fused.names[i], kernel=f"{type(k).__module__}.{type(k).__qualname__}",
             output=_ref(out_fn), update=_ref(upd_fn) if nxi else None, check=_ref(tw.check) if nxi else None,
             xs=(fused.xs[i].start, fused.xs[i].stop), ys=(fused.ys[i].start, fused.ys[i].stop),
-            gather=gather, params=tuple(desc), nu=nu,
-            shared=bool(i in fused.sources and nxi == 0 and nu == 0
-                        and all(p.kind != "batched" or np.shape(p.value) == tuple(p.tail) for p in params))))
+            gather=gather, params=tuple(desc), nu=nu, shareable=shareable,
+            shared=bool(shareable and all(p.kind != "batched" or np.shape(p.value) == tuple(p.tail) for p in params))))
         values.append(vals)
     return LoopSpec(dt=float(fused.dt), nx=int(fused.nx), ny=int(fused.ny), n=int(n), blocks=tuple(blocks),
                     order=tuple(int(i) for i in fused.order), stateful=tuple(int(i) for i in fused.stateful),

@@ -133,3 +133,47 @@ def test_claim3_is_restated_under_realistic_from_its_lambda_sweeps():
     out = {c["claim"]: c for c in R.claims_under_realistic(rows, claims, lr)}
     assert out[3]["realistic"] == "holds" and out[3]["changed"] is True
     assert out[4]["realistic"] == "not re-run"
+
+
+def test_claim4_is_restated_under_realistic_by_the_ideal_rule():
+    # one rule (paper.claim4_verdict) for both loops: >= 95 % of V falls where the condition holds, given
+    # at least LYAPUNOV_MIN_SAMPLES of them; fewer samples are inconclusive
+    from spherectl.experiments.paper import LYAPUNOV_MIN_SAMPLES, claim4_verdict
+    from spherectl.experiments.scenario import CaseResult
+
+    def lyap(fall, n_cond):
+        m = {"runs": 8, "n": 16000, "n_cond": n_cond, "cond_fraction": n_cond / 16000, "v_fall_cond": fall,
+             "v_fall_cond_lo": fall - 0.05, "v_fall_cond_hi": fall + 0.05, "vs_fall_cond": fall, "v_fall_all": 0.5,
+             "vs_fall_all": 0.5, "rate_agreement": 0.1, "em_rms": 0.01, "alpha_median": 1.0, "v_ratio": 0.5}
+        return {"proof": CaseResult(Case("lyapunov/proposed-adaptive/proof", "proposed-adaptive"), None, m)}
+
+    assert claim4_verdict(lyap(0.96, 500))[0] == "holds"
+    assert claim4_verdict(lyap(0.94, 500))[0] == "does not hold"
+    assert claim4_verdict(lyap(0.99, LYAPUNOV_MIN_SAMPLES - 1))[0] == "inconclusive"
+    rows = [{"controller": c, "condition": k, "hardware": "realistic", "chatter_tv": 1.0, "chatter_hf": 0.9,
+             "rms_e_deg": 0.1} for c in ("smc", "proposed", "proposed-adaptive") for k in ("nominal", "uncertain+noise")]
+    claims = [{"claim": k, "verdict": "does not hold"} for k in (1, 2, 3, 4)]
+    out = {c["claim"]: c for c in R.claims_under_realistic(rows, claims, None, lyap(0.97, 300))}
+    assert out[4]["realistic"] == "holds" and out[4]["changed"] is True
+    assert "true surface" in out[4]["evidence"] and "8 runs pooled" in out[4]["evidence"]
+
+
+def test_lyapunov_terms_under_realistic_use_the_plant_s_true_surface_and_received_torque():
+    # the controller's S is built from the measured q and the estimated qdot; the Lyapunov argument's S is
+    # the plant's: qd_dot - qdot + lam (qd - q), recomputed here from the plant's states and the reference
+    from spherectl.experiments.lyapunov import _trajectory
+    from spherectl.experiments.paper import lyapunov_scenario
+    from spherectl.experiments.scenario import CaseResult
+
+    case = lyapunov_scenario(T=0.05)
+    resp = R.run_hardware([case], {}, responses=True)[0]
+    tr = _trajectory(CaseResult(case, resp, {}))
+    lam = case.gains.get("lam", sc.controllers.DEFAULT_GAINS["proposed-adaptive"]["lam"])
+    q, qd, qdot = (R.M.signal(resp, k) for k in ("q", "qd", "qdot"))  # the plant's outputs, the reference
+    S_true = R.M.signal(resp, "qd_dot") - qdot + lam * (qd - q)
+    np.testing.assert_allclose(tr["S"], S_true, rtol=0, atol=1e-15)
+    S_ctrl = R.M.signal(resp, "S")
+    assert np.max(np.abs(S_ctrl - S_true)) > 1e-6  # the sensor and estimator are in the loop
+    # the switching part is taken against the torque the drive delivers, not the controller's command
+    np.testing.assert_allclose(tr["tau_sw"], R.M.signal(resp, "tau") - R.M.signal(resp, "tau_eq"), atol=0)
+    assert np.max(np.abs(R.M.signal(resp, "tau") - R.M.signal(resp, "tau_cmd"))) > 0

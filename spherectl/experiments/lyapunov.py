@@ -105,12 +105,19 @@ def _trajectory(result):
     cols = [labels.index(f"equivalent_theta[{j},{i}]") for j in range(3) for i in range(k.nrules)]
     theta = np.asarray(r.states)[cols].T.reshape(-1, 3, k.nrules)
     q, qdot = signal(r, "q"), signal(r, "qdot")
-    qd_dot, qd_ddot, e = signal(r, "qd_dot"), signal(r, "qd_ddot"), signal(r, "e")
-    edot = qd_dot - qdot
+    qd_dot, qd_ddot = signal(r, "qd_dot"), signal(r, "qd_ddot")
+    # the Lyapunov argument is on the plant's true error and surface; the FIS's firing strengths are those of
+    # what the controller saw (with a sensor in the loop, its measured e and estimated edot; in an ideal loop
+    # the error block's e is qd - q, bit for bit)
+    e, edot = signal(r, "qd") - q, qd_dot - qdot
     S = edot + lam * e
-    zeta = k.zeta(e, edot if "edot[0]" in ctrl.block("equivalent").input_labels else signal(r, "edot_f"))
+    e_seen = signal(r, "e")
+    zeta = k.zeta(e_seen, signal(r, "edot") if "edot[0]" in ctrl.block("equivalent").input_labels
+                  else signal(r, "edot_f"))
     f_r = surface_torque(q, qdot, qd_dot + lam * e, qd_ddot + lam * edot, s.plant_params)
-    tau_sw = signal(r, "tau") - signal(r, "tau_eq")  # everything but the fuzzy equivalent (noise excluded)
+    # the torque the plant receives (the drive's output when there is one) minus the fuzzy equivalent: the
+    # switching part, plus whatever delay and drive add (noise excluded)
+    tau_sw = signal(r, "tau") - signal(r, "tau_eq")
     return {"t": r.time, "S": S, "H": inertia_matrix(q, s.plant_params), "theta": theta, "zeta": zeta, "f_r": f_r,
             "tau_sw": tau_sw, "gamma": k.gamma}
 

@@ -18,7 +18,7 @@ from .scenario import Case, run_many
 __all__ = [
     "FIGURES", "TABLE_CONTROLLERS", "CONDITIONS", "comparison_scenarios", "lambda_scenarios", "LAMBDAS",
     "LAMBDA_CONTROLLERS", "convergence_evidence", "lambda_limits", "LAMBDA_DT_MAX", "SAMPLING_LAMBDAS",
-    "sampling_limit", "claim3_verdict", "convergence_from_error",
+    "sampling_limit", "claim3_verdict", "claim4_verdict", "convergence_from_error",
     "lyapunov_scenario", "lyapunov_scenarios", "LYAPUNOV_OFFSETS", "LYAPUNOV_MIN_SAMPLES", "actuator_scenarios", "run_table", "table_csv", "claim_verdicts", "CLAIM_RULES",
 ]
 
@@ -283,6 +283,33 @@ def claim3_verdict(lam_results):
     return v3, " | ".join(ev3)
 
 
+def claim4_verdict(lyap):
+    """Claim 4's verdict and evidence from :func:`~spherectl.experiments.lyapunov.paper_lyapunov` metrics.
+
+    ``lyap``: ``{"proof": CaseResult, "preset": CaseResult (optional)}`` whose ``metrics`` hold the pooled
+    evidence. The rule (:data:`CLAIM_RULES` [4]): holds when V fell at >= 95 % of the samples where the
+    paper's condition held, given at least :data:`LYAPUNOV_MIN_SAMPLES` of them; else inconclusive. One
+    rule for the ideal loop and the realistic one (:func:`spherectl.experiments.realistic.lyapunov_realistic`).
+    """
+    la = lyap["proof"].metrics
+    pooled = (f"{la['runs']} runs pooled, " if la.get("runs", 1) > 1 else "")
+    ci = (f" (95 % interval {100 * la['v_fall_cond_lo']:.1f}-{100 * la['v_fall_cond_hi']:.1f} %)"
+          if "v_fall_cond_lo" in la else "")
+    ev = (f"{pooled}condition held at {100 * la['cond_fraction']:.1f} % of {la['n']} samples"
+          f"{' (' + str(la['n_cond']) + ')' if 'n_cond' in la else ''}; there V fell at "
+          f"{100 * la['v_fall_cond']:.1f} %{ci} (V_S alone at {100 * la['vs_fall_cond']:.1f} %); over all samples V fell "
+          f"at {100 * la['v_fall_all']:.1f} % (V_S {100 * la['vs_fall_all']:.1f} %); measured dV/dt vs eq. (57): "
+          f"RMS relative difference {la['rate_agreement']:.3g}; RMS approximation error e_m {la['em_rms']:.3g} N m, "
+          f"median alpha {la['alpha_median']:.3g} N m s/rad; V end/start {la['v_ratio']:.3g}")
+    if "preset" in lyap:
+        lp = lyap["preset"].metrics
+        ev += (f". With the preset's projection bounds: condition at {100 * lp['cond_fraction']:.1f} %, V fell "
+               f"there at {100 * lp['v_fall_cond']:.1f} %, dV/dt vs eq. (57) {lp['rate_agreement']:.3g}")
+    v4 = (_verdict(la["v_fall_cond"] >= 0.95) if la.get("n_cond", LYAPUNOV_MIN_SAMPLES) >= LYAPUNOV_MIN_SAMPLES
+          else "inconclusive")
+    return v4, ev
+
+
 def claim_verdicts(table, lam_results, lyap):
     """Compute each paper claim's verdict from the measured numbers.
 
@@ -323,22 +350,7 @@ def claim_verdicts(table, lam_results, lyap):
     v3, ev3 = claim3_verdict(lam_results)
     out.append({"claim": 3, "text": "Large lambda gives a fast but eventually unstable response; small lambda "
                                     "a slow but stable one.", "evidence": ev3, "verdict": v3})
-    la = lyap["proof"].metrics
-    pooled = (f"{la['runs']} runs pooled, " if la.get("runs", 1) > 1 else "")
-    ci = (f" (95 % interval {100 * la['v_fall_cond_lo']:.1f}-{100 * la['v_fall_cond_hi']:.1f} %)"
-          if "v_fall_cond_lo" in la else "")
-    ev = (f"{pooled}condition held at {100 * la['cond_fraction']:.1f} % of {la['n']} samples"
-          f"{' (' + str(la['n_cond']) + ')' if 'n_cond' in la else ''}; there V fell at "
-          f"{100 * la['v_fall_cond']:.1f} %{ci} (V_S alone at {100 * la['vs_fall_cond']:.1f} %); over all samples V fell "
-          f"at {100 * la['v_fall_all']:.1f} % (V_S {100 * la['vs_fall_all']:.1f} %); measured dV/dt vs eq. (57): "
-          f"RMS relative difference {la['rate_agreement']:.3g}; RMS approximation error e_m {la['em_rms']:.3g} N m, "
-          f"median alpha {la['alpha_median']:.3g} N m s/rad; V end/start {la['v_ratio']:.3g}")
-    if "preset" in lyap:
-        lp = lyap["preset"].metrics
-        ev += (f". With the preset's projection bounds: condition at {100 * lp['cond_fraction']:.1f} %, V fell "
-               f"there at {100 * lp['v_fall_cond']:.1f} %, dV/dt vs eq. (57) {lp['rate_agreement']:.3g}")
-    v4 = (_verdict(la["v_fall_cond"] >= 0.95) if la.get("n_cond", LYAPUNOV_MIN_SAMPLES) >= LYAPUNOV_MIN_SAMPLES
-          else "inconclusive")
+    v4, ev = claim4_verdict(lyap)
     out.append({"claim": 4, "text": "The adaptive law (50)-(55) makes V non-increasing when alpha|S_j| > e_mj.",
                 "evidence": ev, "verdict": v4})
     for c in out:

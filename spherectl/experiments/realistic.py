@@ -28,7 +28,7 @@ from .scenario import Case, build_loop, initial_plant_state, scenario_metrics
 
 __all__ = ["REALISTIC_CONDITIONS", "judge", "robustness", "claims_under_realistic", "hardware_metrics", "realistic_csv",
            "realistic_markdown", "plot_robustness",
-           "realistic_scenarios", "run_hardware", "hardware_start_states", "lambda_sweep_realistic", "BITS", "DELAYS",
+           "realistic_scenarios", "run_hardware", "hardware_start_states", "lambda_sweep_realistic", "lyapunov_realistic", "BITS", "DELAYS",
            "ESTIMATOR_KINDS"]
 
 #: (label, inertia error, noise fraction): the comparison-table conditions the claims rest on.
@@ -189,9 +189,38 @@ def robustness(preset="proposed", *, T=4.0, t_start=2.0, condition="nominal"):
     return out
 
 
-def claims_under_realistic(rows, claims, lam_results=None):
+def lyapunov_realistic(T=2.0, *, fit_T=8.0):
+    """Claim 4's evidence under ``realistic``: the proof's law from the 8 initial errors, pooled.
+
+    The runs of :func:`~spherectl.experiments.reproduce_tasks.lyapunov_task` (the proof's setting: no projection, no
+    leakage, uncertain plant) with the sensor, estimator, delay and coil drive of
+    :func:`spherectl.hardware.realistic` in the loop, the chain started on the plant
+    (:func:`hardware_start_states`); ``theta*`` is fitted on realistic runs of ``fit_T`` s from the same
+    starts. :func:`~spherectl.experiments.lyapunov.paper_lyapunov` then works on the *true* surface
+    ``S = (qd_dot - qdot) + lam (qd - q)`` and the torque the plant receives (the drive's), with the
+    firing strengths of what the controller measured. Returns ``{"proof": CaseResult}`` (metrics pooled),
+    as :func:`~spherectl.experiments.paper.claim4_verdict` takes it.
+    """
+    from .lyapunov import paper_lyapunov
+    from .paper import lyapunov_scenarios
+    from .scenario import CaseResult
+
+    cases = lyapunov_scenarios(T=T)
+    fits = [c.replace(T=fit_T, t_start=T) for c in cases]
+    runs = [CaseResult(c, r, {}) for c, r in zip(cases, run_hardware(cases, {}, responses=True))]
+    fit_runs = [CaseResult(c, r, {}) for c, r in zip(fits, run_hardware(fits, {}, responses=True))]
+    failed = [r.case.name for r in runs + fit_runs if r.response is None]
+    if failed:
+        raise RuntimeError(f"lyapunov_realistic: runs failed under realistic: {failed}")
+    first = runs[0]
+    first.metrics.update(paper_lyapunov(runs, fit_runs))
+    return {"proof": CaseResult(first.case, None, first.metrics)}
+
+
+def claims_under_realistic(rows, claims, lam_results=None, lyap=None):
     """Claims 1 and 2 restated on the realistic rows of :func:`judge`, claim 3 on ``lam_results``
-    (:func:`lambda_sweep_realistic`) when given; the others carried over, marked.
+    (:func:`lambda_sweep_realistic`) and claim 4 on ``lyap`` (:func:`lyapunov_realistic`) when given;
+    the others carried over, marked.
 
     Parameters
     ----------
@@ -230,6 +259,13 @@ def claims_under_realistic(rows, claims, lam_results=None):
         out.append({"claim": 3, "ideal": ideal[3], "realistic": v3, "changed": ideal[3] != v3,
                     "evidence": "true error, sensor and estimator started on the plant; " + ev3.replace(" | ", "; ")})
         done.add(3)
+    if lyap is not None and 4 in ideal:
+        from .paper import claim4_verdict
+
+        v4, ev4 = claim4_verdict(lyap)
+        out.append({"claim": 4, "ideal": ideal[4], "realistic": v4, "changed": ideal[4] != v4,
+                    "evidence": "true surface, the drive's torque, sensor and estimator started on the plant; " + ev4})
+        done.add(4)
     for k in sorted(set(ideal) - done):
         out.append({"claim": k, "ideal": ideal[k], "realistic": "not re-run", "changed": None,
                     "evidence": ("the Lyapunov check needs the true surface and the proof's exact equivalent; not "

@@ -237,6 +237,8 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
             tasks.append(rt.Task(f"realistic/{p}", rt.realistic_task, (p, rT, rt0), 2.0))
         tasks.append(rt.Task("robustness", rt.robustness_task, ("proposed", rT, rt0, str(out)), 3.0))
         tasks.append(rt.Task("realistic-lambda", rt.realistic_lambda_task, (1.0 if quick else 4.0,), 2.0))
+        tasks.append(rt.Task("realistic-lyapunov", rt.realistic_lyapunov_task,
+                             (1.0, 2.0) if quick else (2.0, 8.0), 2.0))
 
     def done(key, res):
         if key.startswith("table/"):
@@ -312,7 +314,7 @@ def _run(out, quick, log, actuator, run_tuned, jobs, realistic):
         real_rows = [r for k in got if k.startswith("realistic/") for r in got[k]]
         (out / "realistic.csv").write_text(realistic_csv(real_rows))
         files.append(str(out / "realistic.csv"))
-        restated = claims_under_realistic(real_rows, claims, got.get("realistic-lambda"))
+        restated = claims_under_realistic(real_rows, claims, got.get("realistic-lambda"), got.get("realistic-lyapunov"))
         real_md = realistic_markdown(real_rows, got["robustness"]["curves"], restated)
     (out / "report.md").write_text(report + real_md + tuned_md + "\n"
                                    + provenance_markdown(time.perf_counter() - start))

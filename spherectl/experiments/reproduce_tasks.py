@@ -289,6 +289,13 @@ def realistic_lambda_task(T):
     return lambda_sweep_realistic(T=T)
 
 
+def realistic_lyapunov_task(T, fit_T):
+    """Claim 4 under ``realistic`` (:func:`~spherectl.experiments.realistic.lyapunov_realistic`)."""
+    from .realistic import lyapunov_realistic
+
+    return lyapunov_realistic(T=T, fit_T=fit_T)
+
+
 def robustness_task(preset, T, t_start, out):
     """Robustness curves of one preset (bits, delay, estimator) and their figure."""
     from ..plotting import save_figure

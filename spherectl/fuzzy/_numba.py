@@ -6,6 +6,24 @@ importable and the system is exact-PWL (``backend="auto"`` or ``"numba"``).
 Tested to equal the NumPy path to 1e-12.  The tables of a system are packed
 into five arrays so a call has few arguments (numba dispatch cost grows with
 the argument count).
+
+Grid fast path.  A two-input system with min AND, min implication, max
+aggregation, centroid and a rule base that is a grid (every rule ``IF x0 is A
+AND x1 is B``, no NOT, at most one rule per ``(A, B)`` cell) -- the paper's
+Table 1 -- is evaluated by :func:`grid_point`: it fuzzifies each input once,
+fires only the cells whose two antecedent degrees are positive (at most 4 of 49
+for triangular partitions) and integrates the centroid during the sweep without
+storing the pieces.  It computes the same levels, the same candidate
+breakpoints (but for repeats) and the same piece values with the same
+operations in the same order as the general path, so its results are
+bit-identical to it: a repeated breakpoint only makes a zero-length piece,
+whose terms ``m * 0`` and ``s * 0`` add exactly nothing.  It takes two arrays
+(``P`` and one scratch buffer) and calls nothing: in numba every array argument
+of a call costs a reference-count increment and decrement (about 10 ns), which
+was most of the general path's time for this system.  Its tables are appended
+to ``P`` after the general layout (``P[_P_FAST]`` is 1 when it applies), so the
+general path and the C kernel, which read only the first ``_P_CMAX + 1``
+entries, are unchanged.
 """
 from __future__ import annotations
 
@@ -32,6 +50,10 @@ def available() -> bool:
 # P layout (float params)
 _P_NIN, _P_TI, _P_KIN, _P_T, _P_KOUT, _P_S, _P_HM, _P_R, _P_AND, _P_OR, _P_IMP, _P_AGG, _P_DEF, _P_LO, _P_HI, \
     _P_DEFAULT, _P_NST, _P_NSETS, _P_CMAX = range(19)
+# grid fast path, appended (see _grid_tables): flag, terms of input 0 (T0) and 1 (T1), row width and
+# offset of the copies of IN and OUT, offset of ST, of the grid, scratch entries needed
+_P_FAST, _P_T0, _P_T1, _P_WIN, _P_OIN, _P_WOUT, _P_OOUT, _P_OST, _P_OGRID, _P_WNEED = range(19, 29)
+_P_HEAD = 29
 
 
 @_njit
@@ -99,6 +121,190 @@ def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg, ptr):
 
 @_njit
 def _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl):
+    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+        return grid_point(X[n, 0], X[n, 1], P, cand)
+    return _point_general(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl)
+
+
+@_njit
+def grid_point(x0, x1, P, W):
+    """The general path specialised to the grid fast path (module docstring); same results, bit for bit.
+
+    Reads only ``P`` (which carries copies of the input, output and static tables, see
+    :func:`_grid_tables`) and the scratch ``W`` (``P[_P_WNEED]`` entries: degrees, their terms, levels,
+    active sets, knot pointers, then the candidates). Two array arguments and no calls: every array
+    argument of a numba call costs a reference-count increment and decrement, about 10 ns.
+    """
+    Kin = int(P[_P_KIN])
+    Kout = int(P[_P_KOUT])
+    lo = P[_P_LO]
+    hi = P[_P_HI]
+    nst = int(P[_P_NST])
+    nsets = int(P[_P_NSETS])
+    T0 = int(P[_P_T0])
+    T1 = int(P[_P_T1])
+    wi = int(P[_P_WIN])
+    oi = int(P[_P_OIN])
+    wo = int(P[_P_WOUT])
+    oo = int(P[_P_OOUT])
+    ost = int(P[_P_OST])
+    og = int(P[_P_OGRID])
+    Ti = T0 + T1
+    w_idx = Ti
+    w_levs = 2 * Ti
+    w_lev = w_levs + nsets
+    w_set = w_lev + nsets
+    w_ptr = w_set + nsets
+    C = w_ptr + nsets
+    # ---- fuzzify (as _pwl on the IN rows): keep the terms of positive degree, input 0 in W[0:],
+    # input 1 in W[T0:] (a rule with a degree <= 0 never lifts a level under min AND)
+    n0 = 0
+    n1 = 0
+    for t in range(Ti):
+        x = x0 if t < T0 else x1
+        r = oi + t * wi
+        nk = int(P[r])
+        j = 0
+        while j < nk and x >= P[r + 2 + j]:
+            j += 1
+        v = P[r + 2 + 2 * Kin + j] + P[r + 3 + 3 * Kin + j] * x
+        if P[r + 4 + 4 * Kin] != 0:  # flag column: repeated knots
+            for i in range(nk):
+                if P[r + 2 + i] == x:
+                    if (i > 0 and P[r + 1 + i] == x) or (i + 1 < nk and P[r + 3 + i] == x):
+                        if P[r + 2 + Kin + i] > v:
+                            v = P[r + 2 + Kin + i]
+        if v > 0:
+            if t < T0:
+                W[n0] = v
+                W[w_idx + n0] = t
+                n0 += 1
+            else:
+                W[T0 + n1] = v
+                W[w_idx + T0 + n1] = t - T0
+                n1 += 1
+    # ---- fire the cells of two positive degrees: f = min(min(1, m0), m1) * w as the general loop does
+    for k in range(nsets):
+        W[w_levs + k] = 0.0
+    ow = og + T0 * T1
+    for a in range(n0):
+        m0 = W[a]
+        row = int(W[w_idx + a]) * T1
+        for b in range(n1):
+            c = row + int(W[w_idx + T0 + b])
+            k = int(P[og + c])
+            if k < 0:
+                continue
+            f = m0 if m0 < 1.0 else 1.0
+            m1 = W[T0 + b]
+            f = m1 if m1 < f else f
+            f = f * P[ow + c]
+            if f > W[w_levs + k]:
+                W[w_levs + k] = f
+    na = 0
+    for k in range(nsets):
+        if W[w_levs + k] > 0:
+            W[w_lev + na] = W[w_levs + k]
+            W[w_set + na] = k
+            na += 1
+    if na == 0:
+        return P[_P_DEFAULT]
+    # ---- candidates: the general path's, for min implication and max aggregation
+    o_ns = 1 + Kout + 2 * (Kout + 1)
+    o_seg = o_ns + 1
+    o_nh = o_seg + 4 * int(P[_P_S])
+    o_h = o_nh + 1
+    o_sup = o_h + int(P[_P_HM])
+    smin = hi
+    smax = lo
+    for q in range(na):
+        rk = oo + int(W[w_set + q]) * wo
+        smin = min(smin, P[rk + o_sup])
+        smax = max(smax, P[rk + o_sup + 1])
+    smin = min(max(smin, lo), hi)
+    smax = max(min(smax, hi), smin)
+    W[C] = smin
+    W[C + 1] = smax
+    nc = 2
+    for i in range(nst):
+        v = P[ost + i]
+        if v > smin and v < smax:
+            W[C + nc] = v
+            nc += 1
+    for q in range(na):
+        rs = oo + int(W[w_set + q]) * wo
+        ls = W[w_lev + q]
+        for g in range(int(P[rs + o_ns])):
+            xa = P[rs + o_seg + 4 * g]
+            xb = P[rs + o_seg + 4 * g + 1]
+            sa = P[rs + o_seg + 4 * g + 2]
+            sb = P[rs + o_seg + 4 * g + 3]
+            for r in range(na):
+                rr = oo + int(W[w_set + r]) * wo
+                lr = W[w_lev + r]
+                for li in range(int(P[rr + o_nh]) + 1):
+                    if li == 0:
+                        L = lr
+                    else:
+                        L = P[rr + o_h + li - 1]
+                        if not L < lr:
+                            continue
+                    if L > ls:
+                        continue  # q's sloped part stays below its own level
+                    xc = (L - sa) / sb
+                    if xc >= xa and xc <= xb:
+                        W[C + nc] = min(max(xc, smin), smax)
+                        nc += 1
+    for i in range(1, nc):  # insertion sort (as _isort)
+        v = W[C + i]
+        j = i - 1
+        while j >= 0 and W[C + j] > v:
+            W[C + j + 1] = W[C + j]
+            j -= 1
+        W[C + j + 1] = v
+    # ---- sweep and centroid (as _eval_sets and _defuzz) over the pieces of positive length: a
+    # repeated candidate's piece adds m * 0 and s * 0, exactly nothing
+    for q in range(na):
+        W[w_ptr + q] = 0.0
+    o_sa = 1 + Kout
+    o_sb = o_sa + Kout + 1
+    area = 0.0
+    mom = 0.0
+    for i in range(nc - 1):
+        t0 = W[C + i]
+        h = W[C + i + 1] - t0
+        if h == 0.0:
+            continue
+        ym = t0 + 0.5 * h
+        best_v = 0.0
+        best_s = 0.0
+        for q in range(na):
+            rk = oo + int(W[w_set + q]) * wo
+            nk = int(P[rk])
+            j = int(W[w_ptr + q])
+            while j < nk and ym >= P[rk + 1 + j]:
+                j += 1
+            W[w_ptr + q] = j
+            b = P[rk + o_sb + j]
+            mu = P[rk + o_sa + j] + b * ym
+            c = W[w_lev + q]
+            if mu >= c:
+                v = c
+                sl = 0.0
+            else:
+                v = mu
+                sl = b
+            if q == 0 or v > best_v:
+                best_v = v
+                best_s = sl
+        mh = best_v * h
+        area += mh
+        mom += mh * ym + best_s * (h * h * h) * (1.0 / 12.0)
+    return mom / area if area > 0 else P[_P_DEFAULT]
+
+
+@_njit
+def _point_general(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl):
     n_in = int(P[_P_NIN])
     Ti = int(P[_P_TI])
     Kin = int(P[_P_KIN])
@@ -366,6 +572,10 @@ def _bufs(P):
 @_njit
 def batch(X, IN, OUT, RUL, ST, P, out):
     mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
+    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+        for n in range(X.shape[0]):
+            out[n] = grid_point(X[n, 0], X[n, 1], P, cand)
+        return out
     for n in range(X.shape[0]):
         out[n] = _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
     return out
@@ -374,6 +584,8 @@ def batch(X, IN, OUT, RUL, ST, P, out):
 @_njit
 def scalar2(x0, x1, IN, OUT, RUL, ST, P):
     mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
+    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+        return grid_point(x0, x1, P, cand)
     x = np.empty((1, 2))
     x[0, 0] = x0
     x[0, 1] = x1
@@ -384,6 +596,44 @@ def scalar2(x0, x1, IN, OUT, RUL, ST, P):
 def scalarn(x, IN, OUT, RUL, ST, P):
     mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
     return _point(x.reshape(1, -1), 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+
+
+def _grid_tables(fis, IN, OUT, RUL, ST, cmax):
+    """Entries ``P[_P_FAST:]`` of the grid fast path (module docstring), or None when it does not apply.
+
+    After the header: IN and OUT row by row, ST, then the grid: the consequent term of the rule of
+    cell ``(i, j)`` (term ``i`` of input 0, ``j`` of input 1) at ``i * T1 + j`` (-1: no rule), and
+    its weight ``T0 * T1`` entries later.
+    """
+    if (len(fis.inputs) != 2 or (fis._and, fis._imp, fis._agg, fis._defuzz_code) != (0, 0, 0, 0)
+            or len(fis.rules) == 0):
+        return None
+    off = [int(o) for o in fis._tin.offsets]
+    T0, T1 = off[1] - off[0], off[2] - off[1]
+    T = fis._tout.XS.shape[0]
+    ant = RUL[:, :2].astype(np.int64)
+    if not ((RUL[:, 2] == 0).all() and (ant[:, 0] >= 1).all() and (ant[:, 0] <= T0).all()
+            and (ant[:, 1] > T0).all() and (ant[:, 1] <= T0 + T1).all()):
+        return None  # an OR, a NOT, a missing antecedent or a term of the other input
+    if not ((RUL[:, 3] >= 0).all() and (RUL[:, 3] < T).all()):  # pragma: no cover - defensive
+        return None
+    cell = (ant[:, 0] - 1) * T1 + (ant[:, 1] - 1 - T0)
+    if np.unique(cell).size != cell.size:
+        return None  # two rules on one cell
+    cons = np.full(T0 * T1, -1.0)
+    w = np.zeros(T0 * T1)
+    cons[cell] = RUL[:, 3]
+    w[cell] = RUL[:, 4]
+    S, Hm = fis._tout.SEG.shape[1], fis._tout.H.shape[1]
+    need = 2 * (T0 + T1) + 4 * T + 2 + len(ST) + T * S * T * (Hm + 1)
+    if need > cmax:  # pragma: no cover - the general bound covers it for any table sizes seen
+        return None
+    o_in = _P_HEAD
+    o_out = o_in + IN.size
+    o_st = o_out + OUT.size
+    o_grid = o_st + ST.size
+    head = [1.0, T0, T1, IN.shape[1], o_in, OUT.shape[1], o_out, o_st, o_grid, need]
+    return np.concatenate([head, IN.ravel(), OUT.ravel(), ST, cons, w])
 
 
 class NumbaKernel:
@@ -433,8 +683,12 @@ class NumbaKernel:
         P = np.zeros(19)
         P[:] = [n_in, Ti, Kin, T, Kout, S, Hm, R, fis._and, fis._or, fis._imp, fis._agg, fis._defuzz_code,
                 fis._dom[0], fis._dom[1], fis.default, len(ST), nsets, cmax]
+        grid = _grid_tables(fis, IN, OUT, RUL, ST, cmax)
+        if grid is not None:
+            P = np.concatenate([P, grid])
         self.tables = (IN, OUT, RUL, ST, P)
         self.n_in = n_in
+        self.fast = grid is not None
 
     def batch(self, X):
         X = np.ascontiguousarray(X, float)

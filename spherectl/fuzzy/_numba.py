@@ -131,8 +131,8 @@ def grid_point(x0, x1, P, W):
     """The general path specialised to the grid fast path (module docstring); same results, bit for bit.
 
     Reads only ``P`` (which carries copies of the input, output and static tables, see
-    :func:`_grid_tables`) and the scratch ``W`` (``P[_P_WNEED]`` entries: degrees, their terms, levels,
-    active sets, knot pointers, then the candidates). Two array arguments and no calls: every array
+    :func:`_grid_tables`) and the scratch ``W`` (``P[_P_WNEED]`` entries: degrees, their terms, levels
+    per output term, levels and terms of the active sets, then the candidates and pieces). Two array arguments and no calls: every array
     argument of a numba call costs a reference-count increment and decrement, about 10 ns.
     """
     Kin = int(P[_P_KIN])
@@ -154,8 +154,7 @@ def grid_point(x0, x1, P, W):
     w_levs = 2 * Ti
     w_lev = w_levs + nsets
     w_set = w_lev + nsets
-    w_ptr = w_set + nsets
-    C = w_ptr + nsets
+    C = w_set + nsets
     # ---- fuzzify (as _pwl on the IN rows): keep the terms of positive degree, input 0 in W[0:],
     # input 1 in W[T0:] (a rule with a degree <= 0 never lifts a level under min AND)
     n0 = 0
@@ -164,6 +163,8 @@ def grid_point(x0, x1, P, W):
         x = x0 if t < T0 else x1
         r = oi + t * wi
         nk = int(P[r])
+        if (x < P[r + 2] and P[r + wi - 2] != 0) or (x > P[r + 1 + nk] and P[r + wi - 1] != 0):
+            continue  # outside the knots where the term is 0 (the degree below would be 0.0)
         j = 0
         while j < nk and x >= P[r + 2 + j]:
             j += 1
@@ -202,11 +203,10 @@ def grid_point(x0, x1, P, W):
             if f > W[w_levs + k]:
                 W[w_levs + k] = f
     na = 0
-    for k in range(nsets):
-        if W[w_levs + k] > 0:
-            W[w_lev + na] = W[w_levs + k]
-            W[w_set + na] = k
-            na += 1
+    for k in range(nsets):  # branch-free: written always, kept when positive
+        W[w_lev + na] = W[w_levs + k]
+        W[w_set + na] = k
+        na += 1 if W[w_levs + k] > 0 else 0
     if na == 0:
         return P[_P_DEFAULT]
     # ---- candidates: the general path's, for min implication and max aggregation
@@ -223,14 +223,19 @@ def grid_point(x0, x1, P, W):
         smax = max(smax, P[rk + o_sup + 1])
     smin = min(max(smin, lo), hi)
     smax = max(min(smax, hi), smin)
+    # the static ones strictly inside (smin, smax): a run of the sorted copy of ST; so smin, that run
+    # and smax come sorted and the insertion sort below only moves the others
     W[C] = smin
-    W[C + 1] = smax
-    nc = 2
-    for i in range(nst):
-        v = P[ost + i]
-        if v > smin and v < smax:
-            W[C + nc] = v
-            nc += 1
+    nc = 1
+    i = 0
+    while i < nst and not P[ost + i] > smin:
+        i += 1
+    while i < nst and P[ost + i] < smax:
+        W[C + nc] = P[ost + i]
+        nc += 1
+        i += 1
+    W[C + nc] = smax
+    nc += 1
     for q in range(na):
         rs = oo + int(W[w_set + q]) * wo
         ls = W[w_lev + q]
@@ -249,12 +254,9 @@ def grid_point(x0, x1, P, W):
                         L = P[rr + o_h + li - 1]
                         if not L < lr:
                             continue
-                    if L > ls:
-                        continue  # q's sloped part stays below its own level
                     xc = (L - sa) / sb
-                    if xc >= xa and xc <= xb:
-                        W[C + nc] = min(max(xc, smin), smax)
-                        nc += 1
+                    W[C + nc] = min(max(xc, smin), smax)  # kept if L <= ls (q's sloped part stays below
+                    nc += 1 if (xc >= xa and xc <= xb and not L > ls) else 0  # its own level) and on g
     for i in range(1, nc):  # insertion sort (as _isort)
         v = W[C + i]
         j = i - 1
@@ -262,44 +264,45 @@ def grid_point(x0, x1, P, W):
             W[C + j + 1] = W[C + j]
             j -= 1
         W[C + j + 1] = v
-    # ---- sweep and centroid (as _eval_sets and _defuzz) over the pieces of positive length: a
-    # repeated candidate's piece adds m * 0 and s * 0, exactly nothing
-    for q in range(na):
-        W[w_ptr + q] = 0.0
-    o_sa = 1 + Kout
-    o_sb = o_sa + Kout + 1
-    area = 0.0
-    mom = 0.0
+    # ---- sweep and centroid (as _eval_sets and _defuzz), set by set: the pieces of positive length (a
+    # repeated candidate's piece adds m * 0 and s * 0, exactly nothing), their midpoints over the
+    # candidates (W[C:], each written after it is read), lengths at W[C + M:]; the running maximum of
+    # the implied sets (value, slope) at W[C + 2 M:], W[C + 3 M:], taken as _eval_sets takes it
+    M = nc
+    npc = 0
     for i in range(nc - 1):
         t0 = W[C + i]
         h = W[C + i + 1] - t0
         if h == 0.0:
             continue
-        ym = t0 + 0.5 * h
-        best_v = 0.0
-        best_s = 0.0
-        for q in range(na):
-            rk = oo + int(W[w_set + q]) * wo
-            nk = int(P[rk])
-            j = int(W[w_ptr + q])
+        W[C + npc] = t0 + 0.5 * h
+        W[C + M + npc] = h
+        npc += 1
+    o_sa = 1 + Kout
+    o_sb = o_sa + Kout + 1
+    for q in range(na):
+        rk = oo + int(W[w_set + q]) * wo
+        nk = int(P[rk])
+        c = W[w_lev + q]
+        j = 0
+        for i in range(npc):
+            ym = W[C + i]
             while j < nk and ym >= P[rk + 1 + j]:
                 j += 1
-            W[w_ptr + q] = j
             b = P[rk + o_sb + j]
             mu = P[rk + o_sa + j] + b * ym
-            c = W[w_lev + q]
-            if mu >= c:
-                v = c
-                sl = 0.0
-            else:
-                v = mu
-                sl = b
-            if q == 0 or v > best_v:
-                best_v = v
-                best_s = sl
-        mh = best_v * h
+            v = c if mu >= c else mu
+            sl = 0.0 if mu >= c else b
+            take = q == 0 or v > W[C + 2 * M + i]
+            W[C + 2 * M + i] = v if take else W[C + 2 * M + i]
+            W[C + 3 * M + i] = sl if take else W[C + 3 * M + i]
+    area = 0.0
+    mom = 0.0
+    for i in range(npc):
+        h = W[C + M + i]
+        mh = W[C + 2 * M + i] * h
         area += mh
-        mom += mh * ym + best_s * (h * h * h) * (1.0 / 12.0)
+        mom += mh * W[C + i] + W[C + 3 * M + i] * (h * h * h) * (1.0 / 12.0)
     return mom / area if area > 0 else P[_P_DEFAULT]
 
 
@@ -601,7 +604,8 @@ def scalarn(x, IN, OUT, RUL, ST, P):
 def _grid_tables(fis, IN, OUT, RUL, ST, cmax):
     """Entries ``P[_P_FAST:]`` of the grid fast path (module docstring), or None when it does not apply.
 
-    After the header: IN and OUT row by row, ST, then the grid: the consequent term of the rule of
+    After the header: IN (two more columns: the term is 0 left of its first knot / right of its
+    last one) and OUT row by row, ST sorted, then the grid: the consequent term of the rule of
     cell ``(i, j)`` (term ``i`` of input 0, ``j`` of input 1) at ``i * T1 + j`` (-1: no rule), and
     its weight ``T0 * T1`` entries later.
     """
@@ -624,16 +628,25 @@ def _grid_tables(fis, IN, OUT, RUL, ST, cmax):
     w = np.zeros(T0 * T1)
     cons[cell] = RUL[:, 3]
     w[cell] = RUL[:, 4]
-    S, Hm = fis._tout.SEG.shape[1], fis._tout.H.shape[1]
-    need = 2 * (T0 + T1) + 4 * T + 2 + len(ST) + T * S * T * (Hm + 1)
-    if need > cmax:  # pragma: no cover - the general bound covers it for any table sizes seen
+    # scratch of grid_point; candidates: the hull's ends, static ones, every sloped segment at every level
+    ncand = 2 + len(ST) + int(fis._tout.NS.sum()) * (T + int(fis._tout.NH.sum()))
+    need = 2 * (T0 + T1) + 3 * T + 4 * ncand
+    if need > cmax:  # pragma: no cover - more than the general path's buffers (not for table-like systems)
         return None
+    Kin = fis._tin.XS.shape[1]
+    nk = fis._tin.NK.astype(np.int64)
+    sa, sb = fis._tin.SA, fis._tin.SB
+    rows = np.arange(len(nk))
+    zl = (sa[:, 0] == 0) & (sb[:, 0] == 0)
+    zr = (sa[rows, nk] == 0) & (sb[rows, nk] == 0)
+    INg = np.column_stack([IN, zl, zr]).astype(float)
+    assert IN.shape[1] == 5 + 4 * Kin
     o_in = _P_HEAD
-    o_out = o_in + IN.size
+    o_out = o_in + INg.size
     o_st = o_out + OUT.size
     o_grid = o_st + ST.size
-    head = [1.0, T0, T1, IN.shape[1], o_in, OUT.shape[1], o_out, o_st, o_grid, need]
-    return np.concatenate([head, IN.ravel(), OUT.ravel(), ST, cons, w])
+    head = [1.0, T0, T1, INg.shape[1], o_in, OUT.shape[1], o_out, o_st, o_grid, need]
+    return np.concatenate([head, INg.ravel(), OUT.ravel(), np.sort(ST), cons, w])
 
 
 class NumbaKernel:

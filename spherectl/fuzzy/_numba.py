@@ -51,9 +51,10 @@ def available() -> bool:
 _P_NIN, _P_TI, _P_KIN, _P_T, _P_KOUT, _P_S, _P_HM, _P_R, _P_AND, _P_OR, _P_IMP, _P_AGG, _P_DEF, _P_LO, _P_HI, \
     _P_DEFAULT, _P_NST, _P_NSETS, _P_CMAX = range(19)
 # grid fast path, appended (see _grid_tables): flag, terms of input 0 (T0) and 1 (T1), row width and
-# offset of the copies of IN and OUT, offset of ST, of the grid, scratch entries needed
-_P_FAST, _P_T0, _P_T1, _P_WIN, _P_OIN, _P_WOUT, _P_OOUT, _P_OST, _P_OGRID, _P_WNEED = range(19, 29)
-_P_HEAD = 29
+# offset of the copies of IN and OUT, offset of ST, of the grid, scratch entries needed, offsets of the
+# two inputs' interval tables (_P_OFZ, _P_OFZ + 1)
+_P_FAST, _P_T0, _P_T1, _P_WIN, _P_OIN, _P_WOUT, _P_OOUT, _P_OST, _P_OGRID, _P_WNEED, _P_OFZ = range(19, 30)
+_P_HEAD = 31
 
 
 @_njit
@@ -156,34 +157,41 @@ def grid_point(x0, x1, P, W):
     w_set = w_lev + nsets
     C = w_set + nsets
     # ---- fuzzify (as _pwl on the IN rows): keep the terms of positive degree, input 0 in W[0:],
-    # input 1 in W[T0:] (a rule with a degree <= 0 never lifts a level under min AND)
+    # input 1 in W[T0:] (a rule with a degree <= 0 never lifts a level under min AND); only the terms
+    # listed for the interval between the input's knots that holds x (the others are 0 there)
     n0 = 0
     n1 = 0
-    for t in range(Ti):
-        x = x0 if t < T0 else x1
-        r = oi + t * wi
-        nk = int(P[r])
-        if (x < P[r + 2] and P[r + wi - 2] != 0) or (x > P[r + 1 + nk] and P[r + wi - 1] != 0):
-            continue  # outside the knots where the term is 0 (the degree below would be 0.0)
-        j = 0
-        while j < nk and x >= P[r + 2 + j]:
-            j += 1
-        v = P[r + 2 + 2 * Kin + j] + P[r + 3 + 3 * Kin + j] * x
-        if P[r + 4 + 4 * Kin] != 0:  # flag column: repeated knots
-            for i in range(nk):
-                if P[r + 2 + i] == x:
-                    if (i > 0 and P[r + 1 + i] == x) or (i + 1 < nk and P[r + 3 + i] == x):
-                        if P[r + 2 + Kin + i] > v:
-                            v = P[r + 2 + Kin + i]
-        if v > 0:
-            if t < T0:
-                W[n0] = v
-                W[w_idx + n0] = t
-                n0 += 1
-            else:
-                W[T0 + n1] = v
-                W[w_idx + T0 + n1] = t - T0
-                n1 += 1
+    for inp in range(2):
+        x = x0 if inp == 0 else x1
+        of = int(P[_P_OFZ + inp])
+        m = int(P[of])
+        a = 0
+        while a < m and x >= P[of + 2 + a]:
+            a += 1
+        base = of + 2 + m + a * (1 + int(P[of + 1]))
+        for li in range(int(P[base])):
+            t = int(P[base + 1 + li])
+            r = oi + t * wi
+            nk = int(P[r])
+            j = 0
+            while j < nk and x >= P[r + 2 + j]:
+                j += 1
+            v = P[r + 2 + 2 * Kin + j] + P[r + 3 + 3 * Kin + j] * x
+            if P[r + 4 + 4 * Kin] != 0:  # flag column: repeated knots
+                for i in range(nk):
+                    if P[r + 2 + i] == x:
+                        if (i > 0 and P[r + 1 + i] == x) or (i + 1 < nk and P[r + 3 + i] == x):
+                            if P[r + 2 + Kin + i] > v:
+                                v = P[r + 2 + Kin + i]
+            if v > 0:
+                if inp == 0:
+                    W[n0] = v
+                    W[w_idx + n0] = t
+                    n0 += 1
+                else:
+                    W[T0 + n1] = v
+                    W[w_idx + T0 + n1] = t - T0
+                    n1 += 1
     # ---- fire the cells of two positive degrees: f = min(min(1, m0), m1) * w as the general loop does
     for k in range(nsets):
         W[w_levs + k] = 0.0
@@ -280,29 +288,40 @@ def grid_point(x0, x1, P, W):
         npc += 1
     o_sa = 1 + Kout
     o_sb = o_sa + Kout + 1
+    area = 0.0
+    mom = 0.0
     for q in range(na):
         rk = oo + int(W[w_set + q]) * wo
         nk = int(P[rk])
         c = W[w_lev + q]
-        j = 0
+        j = 0  # the knot search of _eval_sets, resumed at the previous piece; its segment kept while ym < xn
+        xn = P[rk + 1]
+        ca = P[rk + o_sa]
+        cb = P[rk + o_sb]
+        last = q == na - 1
         for i in range(npc):
             ym = W[C + i]
-            while j < nk and ym >= P[rk + 1 + j]:
-                j += 1
-            b = P[rk + o_sb + j]
-            mu = P[rk + o_sa + j] + b * ym
+            if ym >= xn:
+                while j < nk and ym >= P[rk + 1 + j]:
+                    j += 1
+                xn = P[rk + 1 + j] if j < nk else np.inf
+                ca = P[rk + o_sa + j]
+                cb = P[rk + o_sb + j]
+            mu = ca + cb * ym
             v = c if mu >= c else mu
-            sl = 0.0 if mu >= c else b
-            take = q == 0 or v > W[C + 2 * M + i]
-            W[C + 2 * M + i] = v if take else W[C + 2 * M + i]
-            W[C + 3 * M + i] = sl if take else W[C + 3 * M + i]
-    area = 0.0
-    mom = 0.0
-    for i in range(npc):
-        h = W[C + M + i]
-        mh = W[C + 2 * M + i] * h
-        area += mh
-        mom += mh * W[C + i] + W[C + 3 * M + i] * (h * h * h) * (1.0 / 12.0)
+            sl = 0.0 if mu >= c else cb
+            if q > 0:
+                take = v > W[C + 2 * M + i]
+                v = v if take else W[C + 2 * M + i]
+                sl = sl if take else W[C + 3 * M + i]
+            if last:  # the aggregated set on this piece: integrate (as _defuzz, piece by piece in order)
+                h = W[C + M + i]
+                mh = v * h
+                area += mh
+                mom += mh * ym + sl * (h * h * h) * (1.0 / 12.0)
+            else:
+                W[C + 2 * M + i] = v
+                W[C + 3 * M + i] = sl
     return mom / area if area > 0 else P[_P_DEFAULT]
 
 
@@ -604,10 +623,10 @@ def scalarn(x, IN, OUT, RUL, ST, P):
 def _grid_tables(fis, IN, OUT, RUL, ST, cmax):
     """Entries ``P[_P_FAST:]`` of the grid fast path (module docstring), or None when it does not apply.
 
-    After the header: IN (two more columns: the term is 0 left of its first knot / right of its
-    last one) and OUT row by row, ST sorted, then the grid: the consequent term of the rule of
-    cell ``(i, j)`` (term ``i`` of input 0, ``j`` of input 1) at ``i * T1 + j`` (-1: no rule), and
-    its weight ``T0 * T1`` entries later.
+    After the header: IN and OUT row by row, ST sorted, then the grid: the consequent term of the
+    rule of cell ``(i, j)`` (term ``i`` of input 0, ``j`` of input 1) at ``i * T1 + j`` (-1: no
+    rule), and its weight ``T0 * T1`` entries later, then the two inputs' interval tables: ``m``,
+    ``L``, the ``m`` knots, then per interval the count and ``L`` slots of its terms.
     """
     if (len(fis.inputs) != 2 or (fis._and, fis._imp, fis._agg, fis._defuzz_code) != (0, 0, 0, 0)
             or len(fis.rules) == 0):
@@ -633,20 +652,39 @@ def _grid_tables(fis, IN, OUT, RUL, ST, cmax):
     need = 2 * (T0 + T1) + 3 * T + 4 * ncand
     if need > cmax:  # pragma: no cover - more than the general path's buffers (not for table-like systems)
         return None
-    Kin = fis._tin.XS.shape[1]
-    nk = fis._tin.NK.astype(np.int64)
-    sa, sb = fis._tin.SA, fis._tin.SB
-    rows = np.arange(len(nk))
-    zl = (sa[:, 0] == 0) & (sb[:, 0] == 0)
-    zr = (sa[rows, nk] == 0) & (sb[rows, nk] == 0)
-    INg = np.column_stack([IN, zl, zr]).astype(float)
-    assert IN.shape[1] == 5 + 4 * Kin
+    # per input: its m distinct knots B and, for each of the m + 1 intervals [B[a-1], B[a]) (B[-1] = -inf,
+    # B[m] = inf), the terms that may be positive there: all but those 0 left of their first knot with it
+    # >= B[a], or 0 right of their last one with it < B[a-1] (or = B[a-1] and no repeated knots)
+    tin = fis._tin
+    fz = []
+    for i in range(2):
+        terms = range(off[i], off[i + 1])
+        nk = {t: int(tin.NK[t]) for t in terms}
+        B = np.unique(np.concatenate([tin.XS[t, : nk[t]] for t in terms]))
+        lo_b = np.concatenate([[-np.inf], B])
+        hi_b = np.concatenate([B, [np.inf]])
+        lists = []
+        for a in range(len(B) + 1):
+            keep = []
+            for t in terms:
+                zl = tin.SA[t, 0] == 0 and tin.SB[t, 0] == 0
+                zr = tin.SA[t, nk[t]] == 0 and tin.SB[t, nk[t]] == 0
+                first, last = tin.XS[t, 0], tin.XS[t, nk[t] - 1]
+                flag = IN[t, 4 + 4 * tin.XS.shape[1]] != 0
+                if (zl and first >= hi_b[a]) or (zr and (last < lo_b[a] or (last == lo_b[a] and not flag))):
+                    continue
+                keep.append(t)
+            lists.append(keep)
+        L = max(len(k) for k in lists)
+        fz.append(np.concatenate([[len(B), L], B] + [[len(k)] + k + [0] * (L - len(k)) for k in lists]))
     o_in = _P_HEAD
-    o_out = o_in + INg.size
+    o_out = o_in + IN.size
     o_st = o_out + OUT.size
     o_grid = o_st + ST.size
-    head = [1.0, T0, T1, INg.shape[1], o_in, OUT.shape[1], o_out, o_st, o_grid, need]
-    return np.concatenate([head, INg.ravel(), OUT.ravel(), np.sort(ST), cons, w])
+    o_fz = o_grid + 2 * cons.size
+    head = [1.0, T0, T1, IN.shape[1], o_in, OUT.shape[1], o_out, o_st, o_grid, need, o_fz, o_fz + fz[0].size]
+    assert len(head) == _P_HEAD - _P_FAST
+    return np.concatenate([head, IN.ravel(), OUT.ravel(), np.sort(ST), cons, w, fz[0], fz[1]])
 
 
 class NumbaKernel:

@@ -7,7 +7,8 @@ the FIS input ranges as the FIS does. Two FIS kinds have a compiled path:
   package's own numba point kernel (:mod:`spherectl.fuzzy._numba`) is called on
   the packed tables of :class:`~spherectl.fuzzy._numba.NumbaKernel` with
   per-row work buffers (no allocation per call); its grid fast path
-  (``grid_point``, bit-identical to the general path) when the tables carry it;
+  (``grid_point``, bit-identical to the general path) when the tables carry it,
+  then through the variant of :mod:`._twin_fuzzy_grid` that passes fewer arrays;
 * a two-input :class:`~spherectl.fuzzy.LookupFIS`: bilinear interpolation with
   the same index arithmetic as ``LookupFIS._interp``.
 
@@ -128,7 +129,15 @@ def _supported(k):
 
 
 def _functions(k):
-    return (fuzzy_lookup_output if _kind(k.fis)[0] == "lookup" else fuzzy_mamdani_output), None
+    kind = _kind(k.fis)[0]
+    if kind == "lookup":
+        return fuzzy_lookup_output, None
+    P = _mamdani_tables(k.fis)[4]
+    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:  # the same function on fewer arrays (_twin_fuzzy_grid)
+        from . import _twin_fuzzy_grid
+
+        return _twin_fuzzy_grid.fuzzy_mamdani_output, None
+    return fuzzy_mamdani_output, None
 
 
 def _params(k, n):

@@ -154,27 +154,50 @@ def test_general_path_for_three_inputs():
     assert not N.NumbaKernel(fis).fast
 
 
-def test_twin_takes_grid_path_bit_identical():
-    """The compiled step's fuzzy_mamdani_output on the grid path equals it on the general path, bit for bit."""
+def _twin_args(fis):
     from spherectl.controllers import _twin_fuzzy as T
 
-    fis = F.paper_fis()
     IN, OUT, RUL, ST, P = T._mamdani_tables(fis)
-    assert P[N._P_FAST] == 1
     lo, hi = T._ranges(fis)
     Ti, nsets, C = int(P[1]), int(P[17]), int(P[18])
     bufs = [np.empty((1, 2)), np.empty(Ti), np.empty(nsets), np.empty(nsets), np.empty(nsets, np.int64)] + \
         [np.empty(C) for _ in range(6)]
-    k_e, k_d, k_u = np.array([2.0, 3.0, 0.5]), np.array([0.5, 1.0, 4.0]), np.array([1.0, 0.1, 2.0])
+    return lo, hi, (IN, OUT, RUL, ST, P), bufs
+
+
+def test_twin_takes_grid_path_bit_identical():
+    """The compiled step's grid twin (and the general twin on grid tables) equal the general twin on the
+    general path, bit for bit; the twin picks the grid variant for the paper FIS only, and the C export
+    finds the same C function for it."""
+    from spherectl.codegen._sources import c_function
+    from spherectl.controllers import _twin_fuzzy as T
+    from spherectl.controllers import _twin_fuzzy_grid as TG
+    from spherectl.controllers.fuzzy_equivalent import FuzzyEquivalentKernel
+
+    fis = F.paper_fis()
+    lo, hi, (IN, OUT, RUL, ST, P), bufs = _twin_args(fis)
+    assert P[N._P_FAST] == 1
     Pg = P.copy()
     Pg[N._P_FAST] = 0
+    k_e, k_d, k_u = np.array([2.0, 3.0, 0.5]), np.array([0.5, 1.0, 4.0]), np.array([1.0, 0.1, 2.0])
     rng = np.random.default_rng(5)
     for _ in range(300):
         u = rng.uniform(-2, 2, 6) * rng.choice([1e-3, 0.1, 1.0, 10.0])
-        ya, yb = np.empty(3), np.empty(3)
-        T.fuzzy_mamdani_output(0.0, np.empty(0), u, ya, k_e, k_d, k_u, lo, hi, IN, OUT, RUL, ST, P, *bufs)
-        T.fuzzy_mamdani_output(0.0, np.empty(0), u, yb, k_e, k_d, k_u, lo, hi, IN, OUT, RUL, ST, Pg, *bufs)
-        np.testing.assert_array_equal(ya, yb)
+        ys = [np.empty(3) for _ in range(3)]
+        for fn, PP, yy in [(TG.fuzzy_mamdani_output, P, ys[0]), (T.fuzzy_mamdani_output, P, ys[1]),
+                           (T.fuzzy_mamdani_output, Pg, ys[2])]:
+            fn(0.0, np.empty(0), u, yy, k_e, k_d, k_u, lo, hi, IN, OUT, RUL, ST, PP, *bufs)
+        np.testing.assert_array_equal(ys[0], ys[2])
+        np.testing.assert_array_equal(ys[1], ys[2])
         e = np.clip(k_e * u[:3], lo[0], hi[0])
         d = np.clip(k_d * u[3:], lo[1], hi[1])
-        np.testing.assert_allclose(ya, k_u * fis(e, d, backend="numpy"), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(ys[0], k_u * fis(e, d, backend="numpy"), rtol=0, atol=1e-10)
+
+    def picked(f):
+        k = FuzzyEquivalentKernel(fis=f, k_e=np.ones(3), k_d=np.ones(3), k_u=np.ones(3))
+        return T._functions(k)[0]
+
+    assert picked(fis) is TG.fuzzy_mamdani_output
+    assert picked(_paper(implication="prod", backend="numba")) is T.fuzzy_mamdani_output
+    ref = f"{TG.__name__}:{TG.fuzzy_mamdani_output.py_func.__name__}"
+    assert c_function(ref) == c_function(f"{T.__name__}:fuzzy_mamdani_output") is not None

@@ -244,6 +244,10 @@ def grid_point(x0, x1, P, W):
         i += 1
     W[C + nc] = smax
     nc += 1
+    # the crossings of the sets' sloped segments with the levels, each in its own slot from D on (NaN: not
+    # kept), so that no slot's address waits for an earlier division; D = C + 2 + nst is past the run
+    D = C + 2 + nst
+    nd = 0
     for q in range(na):
         rs = oo + int(W[w_set + q]) * wo
         ls = W[w_lev + q]
@@ -263,15 +267,19 @@ def grid_point(x0, x1, P, W):
                         if not L < lr:
                             continue
                     xc = (L - sa) / sb
-                    W[C + nc] = min(max(xc, smin), smax)  # kept if L <= ls (q's sloped part stays below
-                    nc += 1 if (xc >= xa and xc <= xb and not L > ls) else 0  # its own level) and on g
-    for i in range(1, nc):  # insertion sort (as _isort)
-        v = W[C + i]
-        j = i - 1
-        while j >= 0 and W[C + j] > v:
-            W[C + j + 1] = W[C + j]
-            j -= 1
-        W[C + j + 1] = v
+                    # kept if L <= ls (q's sloped part stays below its own level) and on segment g
+                    keep = xc >= xa and xc <= xb and not L > ls
+                    W[D + nd] = min(max(xc, smin), smax) if keep else np.nan
+                    nd += 1
+    for k in range(nd):  # insertion into the sorted run (as _isort); the run's end never passes slot k
+        v = W[D + k]
+        if v == v:
+            j = nc - 1
+            while j >= 0 and W[C + j] > v:
+                W[C + j + 1] = W[C + j]
+                j -= 1
+            W[C + j + 1] = v
+            nc += 1
     # ---- sweep and centroid (as _eval_sets and _defuzz), set by set: the pieces of positive length (a
     # repeated candidate's piece adds m * 0 and s * 0, exactly nothing), their midpoints over the
     # candidates (W[C:], each written after it is read), lengths at W[C + M:]; the running maximum of

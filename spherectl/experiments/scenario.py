@@ -135,11 +135,14 @@ def reference_torque(scenario):
     return inverse_dynamics(y[:, 0:3], y[:, 3:6], y[:, 6:9], scenario.nominal)
 
 
-def build_loop(scenario, *, disturbance=False, hardware=None):
+def build_loop(scenario, *, disturbance=True, hardware=None):
     """The python-control loop of a scenario (reference, controller, actuator, plant, noise).
 
-    ``disturbance=True`` adds the noise block even without noise (power 0), so that
-    noisy and noise-free scenarios share one loop structure (for batches).
+    ``disturbance=True`` (default) has the noise block even without noise (power 0: it
+    adds exactly 0.0 to the torque, so the numbers are those of a loop without it), so
+    that noisy and noise-free cases of a controller share one loop structure: one batch,
+    and one compiled loop step instead of two. ``False`` omits the block when the case
+    has no noise.
     ``hardware``: a :class:`spherectl.hardware.Hardware` bundle (e.g.
     ``spherectl.hardware.realistic(dt)``) wired by :func:`~spherectl.closed_loop`'s
     keywords; its coil drive, if any, replaces the scenario's ideal actuator.
@@ -356,8 +359,7 @@ def run_batched(scenarios):
     if len({_batch_key(s) for s in scenarios}) != 1:
         raise ValueError("run_batched needs scenarios that differ only in uncertainty, noise_fraction, seed, "
                          "initial offset, numeric gains and i_max")
-    noisy = any(s.noise_fraction > 0 for s in scenarios)
-    loops = [build_loop(s, disturbance=noisy) for s in scenarios]
+    loops = [build_loop(s) for s in scenarios]
     try:
         _, scen = stack_loops(loops)
     except ValueError as exc:  # a field that cannot be stacked: the caller runs the group one by one

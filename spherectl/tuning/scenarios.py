@@ -264,10 +264,12 @@ def heldout_sets(*, T=8.0):
 def build_loop(preset, gains, sset):
     """The loop of one candidate (nominal plant, first seed) for a scenario set."""
     dt = sset.dt
-    noisy = sset.noise_power is not None
-    plant = spherical_motor(MotorParams.default(), dt=dt, disturbance=noisy)
+    # the noise block is there without noise too (power 0 adds exactly 0.0): every set of a preset shares one
+    # loop structure and one compiled step (experiments.scenario.build_loop does the same)
+    plant = spherical_motor(MotorParams.default(), dt=dt, disturbance=True)
     ctrl = make_controller(preset, MotorParams.default(), dt=dt, **gains)
-    dist = band_limited_white_noise(sset.noise_power, NOISE_SAMPLE_TIME, seed=int(sset.seeds[0]), dt=dt) if noisy else None
+    power = np.zeros(3) if sset.noise_power is None else sset.noise_power
+    dist = band_limited_white_noise(power, NOISE_SAMPLE_TIME, seed=int(sset.seeds[0]), dt=dt)
     if sset.hardware is not None:  # the realistic condition (issue 21): its coil drive is the actuator
         from ..hardware import realistic
 

@@ -5,8 +5,8 @@ in the cache directory (:func:`spherectl.sim.compiled.codegen.cache_dir`:
 ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``, else
 ``~/.cache/spherectl/compiled``). :func:`warmup` compiles the structures the
 command line, :func:`spherectl.reproduce` and the scenario batches use: each
-preset with the ideal actuator and with the coil chain, each with and without
-the noise block, and runs a few steps with the streaming metrics so their
+preset with the ideal actuator and with the coil chain (with the noise block,
+which the experiments' loops always have), and runs a few steps with the streaming metrics so their
 kernels are built too. Afterwards a first simulation loads machine code
 instead of compiling. Point Dask or test workers at the same directory
 (``SPHERECTL_CACHE_DIR``) to share it. ``--clear`` deletes the directory
@@ -33,9 +33,10 @@ def warmup_structures(presets=None):
     out = []
     for name in names:
         for actuator in ("ideal", "coils"):
-            for noisy in (False, True):
-                out.append((f"{name} ({actuator}{', noise' if noisy else ''})",
-                            Case(name, controller=name, actuator=actuator, T=0.01, t_start=0.0), noisy))
+            # one structure per actuator: the experiments' and the tuner's loops always have the noise block
+            # (power 0 without noise; spherectl.experiments.scenario.build_loop)
+            out.append((f"{name} ({actuator})", Case(name, controller=name, actuator=actuator, T=0.01, t_start=0.0),
+                        True))
     return out
 
 
@@ -55,7 +56,7 @@ def warmup(presets=None, *, clear=False, report=print):
     --------
     >>> from spherectl.sim.compiled.warmup import warmup_structures
     >>> [label for label, _, _ in warmup_structures(["smc-bl"])]  # what warmup(["smc-bl"]) builds
-    ['smc-bl (ideal)', 'smc-bl (ideal, noise)', 'smc-bl (coils)', 'smc-bl (coils, noise)']
+    ['smc-bl (ideal)', 'smc-bl (coils)']
     """
     import numpy as np
 

@@ -69,7 +69,8 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.sim.metrics_kernels", "spherectl._law", __name__, *_twin_modules()}
+    mods = {"spherectl.sim.metrics_kernels", "spherectl.sim.compiled.step_kernels", "spherectl._law", __name__,
+            *_twin_modules()}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:
@@ -110,7 +111,13 @@ def step_source(spec, parallel):
             args.append(f"SH{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
-    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather"]
+    L += ["from spherectl.sim.metrics_kernels import dft as mdft",
+          "from spherectl.sim.compiled.step_kernels import (load_row, store_row, copy, nonfinite, record, "
+          "record_state, metrics_at, fail_fill)"]
+    # index gathers read their columns from tuple constants (one loop, not one statement per input)
+    for b, blk in enumerate(spec.blocks):
+        if blk.gather[0] == "index":
+            L.append(f"G{b} = {tuple(blk.gather[1])!r}")
     L += ["", f"@numba.njit(cache=True, parallel={bool(parallel)}, nogil=True)",
           "def run(r0, r1, tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin,",
           "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW, MCOS, MSIN, mb0" + "".join(", " + a for a in args) + "):",
@@ -135,8 +142,7 @@ def step_source(spec, parallel):
     L += [f"    for r in {rng}(r0, r1):",
           f"        xr = np.empty({NX})", f"        xn = np.empty({NX})", f"        Y = np.zeros({NY})",
           "        me = np.empty(MC)", "        mtau = np.empty(MC)", "        MD = np.empty((nb if mon else 0, MC))",
-          "        mj0 = -1", "        mj1 = 0",
-          f"        for i in range({NX}):", "            xr[i] = x[r, i]"]
+          "        mj0 = -1", "        mj1 = 0", "        load_row(x, r, xr)"]
     I = " " * 8
     call = {}
     for b, blk in enumerate(spec.blocks):
@@ -165,8 +171,8 @@ def step_source(spec, parallel):
             ps.append(nm)
         call[b] = "".join(", " + p for p in ps)
     L += [f"{I}c = 0", f"{I}kf = 0", f"{I}for j in range(nb):", f"{I}    t = tb[j]",
-          f"{I}    if rx:", f"{I}        for i in range({NX}):", f"{I}            Xrec[r, j, i] = xr[i]",
-          f"{I}    for i in range({NX}):", f"{I}        if not np.isfinite(xr[i]):", f"{I}            c = 1"]
+          f"{I}    if rx:", f"{I}        record_state(Xrec, r, j, xr)",
+          f"{I}    if nonfinite(xr):", f"{I}        c = 1"]
     J = I + "    "
     for b, blk in enumerate(spec.blocks):
         if blk.check:
@@ -178,7 +184,7 @@ def step_source(spec, parallel):
         g = blk.gather
         out = []
         if g[0] == "index":
-            out += [f"{J}uv{b}[{q}] = Y[{i}]" for q, i in enumerate(g[1])]
+            out += [f"{J}for q in range({len(g[1])}):", f"{J}    uv{b}[q] = Y[G{b}[q]]"]
         elif g[0] == "matrix":
             cols = g[1]
             out += [f"{J}for q in range({blk.nu}):", f"{J}    acc = 0.0"]
@@ -194,27 +200,24 @@ def step_source(spec, parallel):
             continue
         L += gather(b)
         L.append(f"{J}out{b}(t, xv{b}, uv{b}, yv{b}{call[b]})")
-    L += [f"{J}for i in range({NY}):", f"{J}    if not np.isfinite(Y[i]):", f"{J}        c = 4",
+    L += [f"{J}if nonfinite(Y):", f"{J}    c = 4",
           f"{J}if c != 0:", f"{J}    kf = j", f"{J}    break",
-          f"{J}for q in range(m):", f"{J}    Yrec[r, j, q] = Y[cols[q]]",
+          f"{J}record(Yrec, r, j, Y, cols)",
           # metrics of Y_k, accumulated in the row's state (spherectl.sim.metrics_kernels)
-          f"{J}if mon and kb + j >= mk0:", f"{J}    for q in range(MC):", f"{J}        me[q] = Y[mcols[q]]",
-          f"{J}        mtau[q] = Y[mcols[MC + q]]",
-          f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
+          f"{J}if mon and kb + j >= mk0:",
+          f"{J}    metrics_at(MS[r], me, mtau, Y, mcols, MC, mt, kb + j, morigin, mhf, MD[j], mtile, MX[r], MCOS, "
+          "MSIN, mb0, mk0)",
           f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
-          f"{J}    if mhf and mtile == 0:", f"{J}        mgather(MX[r], MCOS, MSIN, mb0, kb + j - mk0, MD[j])",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]
         L += [f"{J}    if upd{b}(t, xv{b}, uv{b}, xnv{b}{call[b]}):", f"{J}        bad = True"]
     L += [f"{J}    if bad:", f"{J}        c = 3", f"{J}        kf = j + 1", f"{J}        break",
-          f"{J}    for i in range({NX}):", f"{J}        xr[i] = xn[i]",
-          f"{I}if c != 0:", f"{I}    for jj in range(kf, nb):", f"{I}        for q in range(m):",
-          f"{I}            Yrec[r, jj, q] = np.nan",
-          f"{I}        if rx:", f"{I}            for i in range({NX}):", f"{I}                Xrec[r, jj, i] = np.nan",
+          f"{J}    copy(xr, xn)",
+          f"{I}if c != 0:", f"{I}    fail_fill(Yrec, Xrec, r, kf, rx)",
           f"{I}if mon and mhf and mtile and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
           f"{I}code[r] = c", f"{I}kfail[r] = kf if c != 0 else -1",
-          f"{I}for i in range({NX}):", f"{I}    x[r, i] = xr[i]", ""]
+          f"{I}store_row(x, r, xr)", ""]
     return "\n".join(L)
 
 

@@ -1,0 +1,83 @@
+"""The loop step's generic parts, compiled once (numba, cached): what every generated step does the same way.
+
+The generated step (:mod:`.codegen`) calls these instead of spelling the loops out: its own text is then
+only what its structure decides (the blocks' calls and their wiring), which is what numba types and lowers
+anew for each loop structure. The arithmetic is unchanged (copies, checks and records, in the same order).
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..metrics_kernels import gather as _mgather, sample as _msample
+
+__all__ = ["load_row", "store_row", "copy", "nonfinite", "record", "record_state", "metrics_at", "fail_fill"]
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def load_row(x, r, xr):
+    """``xr[:] = x[r]``."""
+    for i in range(xr.shape[0]):
+        xr[i] = x[r, i]
+
+
+@_jit
+def store_row(x, r, xr):
+    """``x[r] = xr``."""
+    for i in range(xr.shape[0]):
+        x[r, i] = xr[i]
+
+
+@_jit
+def copy(dst, src):
+    """``dst[:] = src``."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@_jit
+def nonfinite(v):
+    """Whether any element of ``v`` is NaN or infinite."""
+    for i in range(v.shape[0]):
+        if not np.isfinite(v[i]):
+            return True
+    return False
+
+
+@_jit
+def record(Yrec, r, j, Y, cols):
+    """``Yrec[r, j] = Y[cols]``."""
+    for q in range(cols.shape[0]):
+        Yrec[r, j, q] = Y[cols[q]]
+
+
+@_jit
+def record_state(Xrec, r, j, xr):
+    """``Xrec[r, j] = xr``."""
+    for i in range(xr.shape[0]):
+        Xrec[r, j, i] = xr[i]
+
+
+@_jit
+def metrics_at(MSr, me, mtau, Y, mcols, MC, mt, k, morigin, mhf, MDj, mtile, MXr, MCOS, MSIN, mb0, mk0):
+    """One sample of the streaming metrics of a row (:func:`spherectl.sim.metrics_kernels.sample`), and its
+    high-frequency DFT terms when the tables are read per row (no shared tile)."""
+    for q in range(MC):
+        me[q] = Y[mcols[q]]
+        mtau[q] = Y[mcols[MC + q]]
+    _msample(MSr, me, mtau, MC, mt, k, morigin, mhf, MDj)
+    if mhf and mtile == 0:
+        _mgather(MXr, MCOS, MSIN, mb0, k - mk0, MDj)
+
+
+@_jit
+def fail_fill(Yrec, Xrec, r, kf, rx):
+    """NaN in the records of row ``r`` from step ``kf`` of the block on (a failed row)."""
+    for jj in range(kf, Yrec.shape[1]):
+        for q in range(Yrec.shape[2]):
+            Yrec[r, jj, q] = np.nan
+        if rx:
+            for i in range(Xrec.shape[2]):
+                Xrec[r, jj, i] = np.nan

@@ -28,6 +28,7 @@ writable); see :func:`cache_dir`. Delete it to clear the cache. A compile
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.util
@@ -36,7 +37,8 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["step_source", "compiled_step", "cache_dir", "cache_dirs", "announce_compile", "COMPILE_MESSAGE"]
+__all__ = ["step_source", "compiled_step", "first_compile", "cache_dir", "cache_dirs", "announce_compile",
+           "COMPILE_MESSAGE"]
 
 _DT = {"<f8": "np.float64", "<i8": "np.int64", "|b1": "np.bool_", "<u8": "np.uint64"}
 _COMPILED: dict = {}
@@ -290,6 +292,41 @@ def announce_compile():
 
 
 _IMPORT_LOCK = threading.RLock()
+#: steps imported without machine code on disk: ``id(run) -> lock file`` (see :func:`first_compile`)
+_FRESH: dict = {}
+
+
+@contextlib.contextmanager
+def _file_lock(path):
+    """An exclusive lock on ``path`` across processes (``fcntl``; a no-op where there is none)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(path, "a+") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def first_compile(fn, args):
+    """Compile ``fn`` (a step from :func:`compiled_step`) for ``args`` once across processes.
+
+    A step imported without machine code on disk is compiled here under a lock file beside its
+    module, by calling it on no rows: a second process (a worker of the main job, of pytest-xdist
+    or of Dask) that needs the same structure at the same time waits, then loads the machine
+    code the first one wrote instead of compiling it again. Afterwards (and for steps that had
+    machine code) a no-op.
+    """
+    lock = _FRESH.get(id(fn))
+    if lock is None:
+        return
+    with _file_lock(lock):
+        fn(0, 0, *args)  # no rows: typing and compiling only (or loading what another process wrote)
+    _FRESH.pop(id(fn), None)
 
 
 def compiled_step(spec, parallel):
@@ -313,11 +350,14 @@ def compiled_step(spec, parallel):
             return fn
         mod = sys.modules.get(name)
         if mod is None:
-            if not _has_machine_code(path, name):
+            fresh = not _has_machine_code(path, name)
+            if fresh:
                 announce_compile()
             sp = importlib.util.spec_from_file_location(name, path)
             mod = importlib.util.module_from_spec(sp)
             sp.loader.exec_module(mod)
             sys.modules[name] = mod
+            if fresh:
+                _FRESH[id(mod.run)] = path + ".lock"
         fn = _COMPILED[key] = mod.run
     return fn

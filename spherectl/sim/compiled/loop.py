@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..._backend import numba_available, use_numba
+from .codegen import first_compile
 from .registry import NotCompilable
 from .threads import run_rows
 
@@ -169,6 +170,7 @@ class CompiledLoop:
         if nb:
             fixed = (tb, x, cols, bool(last), Yrec, Xrec, code, kfail, self.qdot_max, self.cos_margin,
                      mon, mcols, int(mk0), mt, int(k0), float(origin), bool(hf), MS, MX, MW, MCOS, MSIN, int(mb0)) + args
+            first_compile(self._step, fixed)  # once, under a lock shared with other processes
             run_rows(self._step, N, fixed)
         return Yrec, code, kfail
 

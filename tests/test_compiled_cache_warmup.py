@@ -42,7 +42,7 @@ def test_announce_only_when_no_machine_code(monkeypatch, tmp_path, capsys):
 
 def test_warmup_structures_and_bad_preset(capsys):
     labels = [lab for lab, _, _ in warmup_structures(["smc"])]
-    assert labels == ["smc (ideal)", "smc (coils)"]
+    assert labels == ["smc (ideal)", "smc (coils)", "smc (realistic)"]
     with pytest.raises(ValueError, match="unknown preset"):
         warmup_structures(["nope"])
     with pytest.raises(SystemExit):

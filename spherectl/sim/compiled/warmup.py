@@ -5,8 +5,9 @@ in the cache directory (:func:`spherectl.sim.compiled.codegen.cache_dir`:
 ``$SPHERECTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spherectl/compiled``, else
 ``~/.cache/spherectl/compiled``). :func:`warmup` compiles the structures the
 command line, :func:`spherectl.reproduce` and the scenario batches use: each
-preset with the ideal actuator and with the coil chain (with the noise block,
-which the experiments' loops always have), and runs a few steps with the streaming metrics so their
+preset with the ideal actuator, with the coil chain (both with the noise block,
+which the experiments' loops always have) and under the realistic sensing and
+drive of :func:`spherectl.hardware.realistic`, and runs a few steps with the streaming metrics so their
 kernels are built too. Afterwards a first simulation loads machine code
 instead of compiling. Point Dask or test workers at the same directory
 (``SPHERECTL_CACHE_DIR``) to share it. ``--clear`` deletes the directory
@@ -22,7 +23,10 @@ __all__ = ["warmup", "warmup_structures", "add_warmup_command"]
 
 
 def warmup_structures(presets=None):
-    """The scenarios whose loop structures :func:`warmup` builds: ``(label, Case, disturbance)``."""
+    """The scenarios whose loop structures :func:`warmup` builds: ``(label, Case, hardware)``.
+
+    ``hardware``: None, or ``"realistic"`` for :func:`spherectl.hardware.realistic`'s bundle.
+    """
     from ...controllers.presets import PRESETS
     from ...experiments.scenario import Case
 
@@ -32,11 +36,12 @@ def warmup_structures(presets=None):
         raise ValueError(f"unknown preset(s) {unknown}; choose from {', '.join(PRESETS)}")
     out = []
     for name in names:
+        # one structure per actuator: the experiments' and the tuner's loops always have the noise block
+        # (power 0 without noise; spherectl.experiments.scenario.build_loop); and the realistic condition
         for actuator in ("ideal", "coils"):
-            # one structure per actuator: the experiments' and the tuner's loops always have the noise block
-            # (power 0 without noise; spherectl.experiments.scenario.build_loop)
             out.append((f"{name} ({actuator})", Case(name, controller=name, actuator=actuator, T=0.01, t_start=0.0),
-                        True))
+                        None))
+        out.append((f"{name} (realistic)", Case(name, controller=name, T=0.01, t_start=0.0), "realistic"))
     return out
 
 
@@ -56,7 +61,7 @@ def warmup(presets=None, *, clear=False, report=print):
     --------
     >>> from spherectl.sim.compiled.warmup import warmup_structures
     >>> [label for label, _, _ in warmup_structures(["smc-bl"])]  # what warmup(["smc-bl"]) builds
-    ['smc-bl (ideal)', 'smc-bl (coils)']
+    ['smc-bl (ideal)', 'smc-bl (coils)', 'smc-bl (realistic)']
     """
     import numpy as np
 
@@ -69,9 +74,11 @@ def warmup(presets=None, *, clear=False, report=print):
         shutil.rmtree(d, ignore_errors=True)
         os.makedirs(d, exist_ok=True)
     times = {}
-    for label, s, noisy in warmup_structures(presets):
+    from ...hardware import realistic
+
+    for label, s, hw in warmup_structures(presets):
         t0 = time.perf_counter()
-        loop = build_loop(s, disturbance=noisy)
+        loop = build_loop(s, hardware=realistic(s.dt) if hw == "realistic" else None)
         with np.errstate(all="ignore"):
             run_batch(loop, 5 * s.dt, n=1, progress=False)  # the step, the metric kernels
         times[label] = time.perf_counter() - t0

@@ -11,9 +11,42 @@ import numpy as np
 
 from ..metrics_kernels import gather as _mgather, sample as _msample
 
-__all__ = ["load_row", "store_row", "copy", "nonfinite", "record", "record_state", "metrics_at", "fail_fill"]
+__all__ = ["empty1", "zeros1", "empty2", "zeros2", "zeros3", "load_row", "store_row", "copy", "nonfinite", "record", "record_state", "metrics_at", "fail_fill"]
 
 _jit = numba.njit(cache=True, nogil=True)
+
+
+# Array creation: numba compiles its own implementation of np.empty / np.zeros for each signature once per
+# process (it is not cached on disk); made here, in cached kernels, a first structure does not pay for it.
+
+@_jit
+def empty1(n):
+    """``np.empty(n)`` (float64)."""
+    return np.empty(n)
+
+
+@_jit
+def zeros1(n):
+    """``np.zeros(n)`` (float64)."""
+    return np.zeros(n)
+
+
+@_jit
+def empty2(n0, n1):
+    """``np.empty((n0, n1))`` (float64)."""
+    return np.empty((n0, n1))
+
+
+@_jit
+def zeros2(n0, n1):
+    """``np.zeros((n0, n1))`` (float64)."""
+    return np.zeros((n0, n1))
+
+
+@_jit
+def zeros3(n0, n1, n2):
+    """``np.zeros((n0, n1, n2))`` (float64)."""
+    return np.zeros((n0, n1, n2))
 
 
 @_jit

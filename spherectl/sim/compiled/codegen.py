@@ -312,7 +312,12 @@ def _file_lock(path):
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
-    with open(path, "a+") as f:
+    try:
+        f = open(path, "a+")
+    except OSError:  # a read-only cache: compile without the lock (the other process may compile too)
+        yield
+        return
+    with f:
         fcntl.flock(f, fcntl.LOCK_EX)
         try:
             yield

@@ -28,6 +28,7 @@ writable); see :func:`cache_dir`. Delete it to clear the cache. A compile
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib.util
@@ -36,7 +37,8 @@ import sys
 import tempfile
 import threading
 
-__all__ = ["step_source", "compiled_step", "cache_dir", "cache_dirs", "announce_compile", "COMPILE_MESSAGE"]
+__all__ = ["step_source", "compiled_step", "first_compile", "cache_dir", "cache_dirs", "announce_compile",
+           "COMPILE_MESSAGE"]
 
 _DT = {"<f8": "np.float64", "<i8": "np.int64", "|b1": "np.bool_", "<u8": "np.uint64"}
 _COMPILED: dict = {}
@@ -69,7 +71,8 @@ def _fingerprint(spec):
     file; the fingerprint in that file's text changes its name whenever a twin
     changes, so a stale cached step is never loaded.
     """
-    mods = {"spherectl.sim.metrics_kernels", "spherectl._law", __name__, *_twin_modules()}
+    mods = {"spherectl.sim.metrics_kernels", "spherectl.sim.compiled.step_kernels", "spherectl._law", __name__,
+            *_twin_modules()}
     for blk in spec.blocks:
         for ref in (blk.output, blk.update, blk.check):
             if ref:
@@ -87,6 +90,14 @@ def _fingerprint(spec):
             with open(path, "rb") as f:
                 h.update(f.read())
     return h.hexdigest()[:16]
+
+
+def _zeros(shape, dtype):
+    """Source of a zero work buffer: float64 ones of 1-3 dimensions from the cached kernels."""
+    shape = tuple(int(v) for v in shape)
+    if dtype.str == "<f8" and 1 <= len(shape) <= 3:
+        return f"zeros{len(shape)}({', '.join(map(str, shape))})"
+    return f"np.zeros({shape!r}, {_DT[dtype.str]})"
 
 
 def step_source(spec, parallel):
@@ -110,12 +121,18 @@ def step_source(spec, parallel):
             args.append(f"SH{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
-    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather"]
+    L += ["from spherectl.sim.metrics_kernels import dft as mdft",
+          "from spherectl.sim.compiled.step_kernels import (load_row, store_row, copy, nonfinite, record, "
+          "record_state, metrics_at, fail_fill, empty1, zeros1, empty2, zeros2, zeros3)"]
+    # index gathers read their columns from tuple constants (one loop, not one statement per input)
+    for b, blk in enumerate(spec.blocks):
+        if blk.gather[0] == "index":
+            L.append(f"G{b} = {tuple(blk.gather[1])!r}")
     L += ["", f"@numba.njit(cache=True, parallel={bool(parallel)}, nogil=True)",
           "def run(r0, r1, tb, x, cols, last, Yrec, Xrec, code, kfail, qdot_max, cos_margin,",
           "        mon, mcols, mk0, mt, kb, morigin, mhf, MS, MX, MW, MCOS, MSIN, mb0" + "".join(", " + a for a in args) + "):",
           "    nb = tb.shape[0]", "    m = cols.shape[0]", "    rx = Xrec.shape[2] > 0",
-          "    MC = mcols.shape[0] // 2", "    mtile = MW.shape[0] > 0", "    E0 = np.empty(0)"]
+          "    MC = mcols.shape[0] // 2", "    mtile = MW.shape[0] > 0", "    E0 = empty1(0)"]
     # shared sources (unbatched time-only blocks): once per time point, for every row
     # a shareable source is shared at run time (argument SH<b>): one compiled step serves a reference
     # stacked over the rows and one that is the same for all of them
@@ -125,18 +142,17 @@ def step_source(spec, parallel):
             for a, (kind, dt, nd, row) in enumerate(blk.params):
                 if kind == "scratch":
                     shape, dtype = spec.values[b][a]
-                    L.append(f"    q{b}_{a} = np.zeros({tuple(shape)!r}, {_DT[dtype.str]})")
+                    L.append(f"    q{b}_{a} = {_zeros(shape, dtype)}")
                     ps.append(f"q{b}_{a}")
                 else:
                     ps.append(f"P{b}_{a}" if kind == "static" else (f"P{b}_{a}[0:1]" if row == "slice" else f"P{b}_{a}[0]"))
             ny_b = blk.ys[1] - blk.ys[0]
-            L += [f"    S{b} = np.empty((nb if SH{b} else 0, {ny_b}))", f"    if SH{b}:", "        for j in range(nb):",
+            L += [f"    S{b} = empty2(nb if SH{b} else 0, {ny_b})", f"    if SH{b}:", "        for j in range(nb):",
                   f"            out{b}(tb[j], E0, E0, S{b}[j]" + "".join(", " + p for p in ps) + ")"]
     L += [f"    for r in {rng}(r0, r1):",
-          f"        xr = np.empty({NX})", f"        xn = np.empty({NX})", f"        Y = np.zeros({NY})",
-          "        me = np.empty(MC)", "        mtau = np.empty(MC)", "        MD = np.empty((nb if mon else 0, MC))",
-          "        mj0 = -1", "        mj1 = 0",
-          f"        for i in range({NX}):", "            xr[i] = x[r, i]"]
+          f"        xr = empty1({NX})", f"        xn = empty1({NX})", f"        Y = zeros1({NY})",
+          "        me = empty1(MC)", "        mtau = empty1(MC)", "        MD = empty2(nb if mon else 0, MC)",
+          "        mj0 = -1", "        mj1 = 0", "        load_row(x, r, xr)"]
     I = " " * 8
     call = {}
     for b, blk in enumerate(spec.blocks):
@@ -149,13 +165,13 @@ def step_source(spec, parallel):
         if g[0] == "slice":
             L.append(f"{I}uv{b} = Y[{g[1]}:{g[2]}]")
         else:
-            L.append(f"{I}uv{b} = np.empty({blk.nu})")
+            L.append(f"{I}uv{b} = empty1({blk.nu})")
         ps = []
         for a, (kind, dt, nd, row) in enumerate(blk.params):
             nm = f"p{b}_{a}"
             if kind == "scratch":
                 shape, dtype = spec.values[b][a]
-                L.append(f"{I}{nm} = np.zeros({tuple(shape)!r}, {_DT[dtype.str]})")
+                L.append(f"{I}{nm} = {_zeros(shape, dtype)}")
             elif kind == "static":
                 L.append(f"{I}{nm} = P{b}_{a}")
             elif row == "slice":
@@ -165,8 +181,8 @@ def step_source(spec, parallel):
             ps.append(nm)
         call[b] = "".join(", " + p for p in ps)
     L += [f"{I}c = 0", f"{I}kf = 0", f"{I}for j in range(nb):", f"{I}    t = tb[j]",
-          f"{I}    if rx:", f"{I}        for i in range({NX}):", f"{I}            Xrec[r, j, i] = xr[i]",
-          f"{I}    for i in range({NX}):", f"{I}        if not np.isfinite(xr[i]):", f"{I}            c = 1"]
+          f"{I}    if rx:", f"{I}        record_state(Xrec, r, j, xr)",
+          f"{I}    if nonfinite(xr):", f"{I}        c = 1"]
     J = I + "    "
     for b, blk in enumerate(spec.blocks):
         if blk.check:
@@ -178,7 +194,7 @@ def step_source(spec, parallel):
         g = blk.gather
         out = []
         if g[0] == "index":
-            out += [f"{J}uv{b}[{q}] = Y[{i}]" for q, i in enumerate(g[1])]
+            out += [f"{J}for q in range({len(g[1])}):", f"{J}    uv{b}[q] = Y[G{b}[q]]"]
         elif g[0] == "matrix":
             cols = g[1]
             out += [f"{J}for q in range({blk.nu}):", f"{J}    acc = 0.0"]
@@ -194,27 +210,24 @@ def step_source(spec, parallel):
             continue
         L += gather(b)
         L.append(f"{J}out{b}(t, xv{b}, uv{b}, yv{b}{call[b]})")
-    L += [f"{J}for i in range({NY}):", f"{J}    if not np.isfinite(Y[i]):", f"{J}        c = 4",
+    L += [f"{J}if nonfinite(Y):", f"{J}    c = 4",
           f"{J}if c != 0:", f"{J}    kf = j", f"{J}    break",
-          f"{J}for q in range(m):", f"{J}    Yrec[r, j, q] = Y[cols[q]]",
+          f"{J}record(Yrec, r, j, Y, cols)",
           # metrics of Y_k, accumulated in the row's state (spherectl.sim.metrics_kernels)
-          f"{J}if mon and kb + j >= mk0:", f"{J}    for q in range(MC):", f"{J}        me[q] = Y[mcols[q]]",
-          f"{J}        mtau[q] = Y[mcols[MC + q]]",
-          f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
+          f"{J}if mon and kb + j >= mk0:",
+          f"{J}    metrics_at(MS[r], me, mtau, Y, mcols, MC, mt, kb + j, morigin, mhf, MD[j], mtile, MX[r], MCOS, "
+          "MSIN, mb0, mk0)",
           f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
-          f"{J}    if mhf and mtile == 0:", f"{J}        mgather(MX[r], MCOS, MSIN, mb0, kb + j - mk0, MD[j])",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]
         L += [f"{J}    if upd{b}(t, xv{b}, uv{b}, xnv{b}{call[b]}):", f"{J}        bad = True"]
     L += [f"{J}    if bad:", f"{J}        c = 3", f"{J}        kf = j + 1", f"{J}        break",
-          f"{J}    for i in range({NX}):", f"{J}        xr[i] = xn[i]",
-          f"{I}if c != 0:", f"{I}    for jj in range(kf, nb):", f"{I}        for q in range(m):",
-          f"{I}            Yrec[r, jj, q] = np.nan",
-          f"{I}        if rx:", f"{I}            for i in range({NX}):", f"{I}                Xrec[r, jj, i] = np.nan",
+          f"{J}    copy(xr, xn)",
+          f"{I}if c != 0:", f"{I}    fail_fill(Yrec, Xrec, r, kf, rx)",
           f"{I}if mon and mhf and mtile and mj0 >= 0:", f"{I}    mdft(MX[r], MW, MD, mj0, mj1)",
           f"{I}code[r] = c", f"{I}kfail[r] = kf if c != 0 else -1",
-          f"{I}for i in range({NX}):", f"{I}    x[r, i] = xr[i]", ""]
+          f"{I}store_row(x, r, xr)", ""]
     return "\n".join(L)
 
 
@@ -287,6 +300,46 @@ def announce_compile():
 
 
 _IMPORT_LOCK = threading.RLock()
+#: steps imported without machine code on disk: ``id(run) -> lock file`` (see :func:`first_compile`)
+_FRESH: dict = {}
+
+
+@contextlib.contextmanager
+def _file_lock(path):
+    """An exclusive lock on ``path`` across processes (``fcntl``; a no-op where there is none)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    try:
+        f = open(path, "a+")
+    except OSError:  # a read-only cache: compile without the lock (the other process may compile too)
+        yield
+        return
+    with f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def first_compile(fn, args):
+    """Compile ``fn`` (a step from :func:`compiled_step`) for ``args`` once across processes.
+
+    A step imported without machine code on disk is compiled here under a lock file beside its
+    module, by calling it on no rows: a second process (a worker of the main job, of pytest-xdist
+    or of Dask) that needs the same structure at the same time waits, then loads the machine
+    code the first one wrote instead of compiling it again. Afterwards (and for steps that had
+    machine code) a no-op.
+    """
+    lock = _FRESH.get(id(fn))
+    if lock is None:
+        return
+    with _file_lock(lock):
+        fn(0, 0, *args)  # no rows: typing and compiling only (or loading what another process wrote)
+    _FRESH.pop(id(fn), None)
 
 
 def compiled_step(spec, parallel):
@@ -310,11 +363,14 @@ def compiled_step(spec, parallel):
             return fn
         mod = sys.modules.get(name)
         if mod is None:
-            if not _has_machine_code(path, name):
+            fresh = not _has_machine_code(path, name)
+            if fresh:
                 announce_compile()
             sp = importlib.util.spec_from_file_location(name, path)
             mod = importlib.util.module_from_spec(sp)
             sp.loader.exec_module(mod)
             sys.modules[name] = mod
+            if fresh:
+                _FRESH[id(mod.run)] = path + ".lock"
         fn = _COMPILED[key] = mod.run
     return fn

@@ -166,3 +166,18 @@ def test_firmware_report(tmp_path):
     rep2 = firmware_report(tmp_path / "s")
     trig = set(rep2["math_functions"])                           # H(q) and N(q, qdot) of the model equivalent
     assert {"sin", "cos"} <= trig or "sincos" in trig
+
+
+def test_exported_fis_tables_hold_only_what_the_c_kernel_reads(tmp_path):
+    # the exact FIS's P carries the numba grid fast path's tables after its general entries; the C kernel
+    # reads P[0.._P_CMAX] only, so the export keeps those (the firmware's parameters do not grow with them)
+    from spherectl.codegen._sources import C_LEADING
+    from spherectl.fuzzy import paper_fis
+    from spherectl.fuzzy._numba import _P_CMAX, NumbaKernel
+
+    P = NumbaKernel(paper_fis()).tables[4]
+    assert P.size > _P_CMAX + 1  # the grid tables are there for numba
+    assert C_LEADING[("sc_fuzzy_mamdani_output", "P")] == _P_CMAX + 1
+    export_c(sc.controller("proposed", dt=DT), tmp_path, dt=DT, name="ctl")
+    h = (tmp_path / "ctl.h").read_text()
+    assert f"equivalent_P[{_P_CMAX + 1}];" in h and f"equivalent_P[{P.size}]" not in h

@@ -59,7 +59,7 @@ def test_first_run_announces_then_warm_run_is_quiet(tmp_path):
     assert "compiling the loop steps" in first.stderr
     again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
     assert again.returncode == 0 and "compiling the loop steps" not in again.stderr
-    assert "4 loop structures ready" in again.stdout
+    assert "3 loop structures ready" in again.stdout  # ideal, coils, realistic
 
 
 _RACE = r"""

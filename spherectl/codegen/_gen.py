@@ -100,6 +100,9 @@ class Block:
                 self.args.append(Arg(nm, kind, _letter(np.dtype(dtype).str), shape, None))
             else:
                 a = np.asarray(v)
+                lead = _sources.C_LEADING.get((self.out_fn, nm))
+                if lead is not None and kind == "static" and a.ndim == 1:
+                    a = a[:lead]  # the C function reads only these (see _sources.C_LEADING)
                 self.args.append(Arg(nm, kind, _letter(dts), a.shape if kind == "static" else a.shape[1:], a))
         self.matrix = spec.values[b][-1] if blk.gather[0] == "matrix" else None
 

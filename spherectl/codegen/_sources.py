@@ -35,6 +35,20 @@ _add("spherectl.controllers._twin_adaptive_fuzzy", ["controllers/_adaptive_fuzzy
 _add("spherectl.signals._twin", ["signals/_sources.c"], "reference_output", "circle_output", "step_output", "ramp_output", "sine_output",
      "noise_output", "step_disturbance_output", "sine_disturbance_output", "disturbance_sum_output")
 
+#: array arguments of which a C function reads only the leading entries: ``{(C function, argument): n}``.
+#: The exported tables keep only those (the exact FIS's ``P`` carries the numba grid fast path's tables
+#: after its ``_P_CMAX + 1`` general entries; the C kernel reads the general ones).
+C_LEADING: dict[tuple[str, str], int] = {}
+
+
+def _leading():
+    from ..fuzzy._numba import _P_CMAX
+
+    C_LEADING[("sc_fuzzy_mamdani_output", "P")] = _P_CMAX + 1
+
+
+_leading()
+
 _TEXT: dict[str, str] = {}
 
 

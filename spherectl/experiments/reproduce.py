@@ -410,7 +410,7 @@ def _compile_note():
     except (ImportError, OSError):
         d, cached = None, []
     if not cached:
-        return ("compiling the loop steps (first run only: the main job's 96 steps took 3 min 40 s on a quiet "
+        return ("compiling the loop steps (first run only: the main job's 23 steps and their kernels took 2 min on a quiet "
                 "2-core machine, then cached"
                 + (f" in {d}" if d else "") + ")")
     return (f"reusing the {len(cached)} compiled loop steps cached in {d} (a loop structure not among them: "

@@ -121,9 +121,9 @@ def step_source(spec, parallel):
             args.append(f"SH{b}")
     NX, NY = spec.nx, spec.ny
     rng = "numba.prange" if parallel else "range"
-    L += ["from spherectl.sim.metrics_kernels import dft as mdft",
+    L += ["from spherectl.sim.metrics_kernels import sample as msample, dft as mdft, gather as mgather",
           "from spherectl.sim.compiled.step_kernels import (load_row, store_row, copy, nonfinite, record, "
-          "record_state, metrics_at, fail_fill, empty1, zeros1, empty2, zeros2, zeros3)"]
+          "record_state, fail_fill, empty1, zeros1, empty2, zeros2, zeros3)"]
     # index gathers read their columns from tuple constants (one loop, not one statement per input)
     for b, blk in enumerate(spec.blocks):
         if blk.gather[0] == "index":
@@ -214,10 +214,13 @@ def step_source(spec, parallel):
           f"{J}if c != 0:", f"{J}    kf = j", f"{J}    break",
           f"{J}record(Yrec, r, j, Y, cols)",
           # metrics of Y_k, accumulated in the row's state (spherectl.sim.metrics_kernels)
-          f"{J}if mon and kb + j >= mk0:",
-          f"{J}    metrics_at(MS[r], me, mtau, Y, mcols, MC, mt, kb + j, morigin, mhf, MD[j], mtile, MX[r], MCOS, "
-          "MSIN, mb0, mk0)",
+          # (spelled out here, not a cached kernel: a call taking these arrays costs a reference-count pair
+          # per array and step, about 100 ns per row-step in all)
+          f"{J}if mon and kb + j >= mk0:", f"{J}    for q in range(MC):", f"{J}        me[q] = Y[mcols[q]]",
+          f"{J}        mtau[q] = Y[mcols[MC + q]]",
+          f"{J}    msample(MS[r], me, mtau, MC, mt, kb + j, morigin, mhf, MD[j])",
           f"{J}    if mj0 < 0:", f"{J}        mj0 = j", f"{J}    mj1 = j + 1",
+          f"{J}    if mhf and mtile == 0:", f"{J}        mgather(MX[r], MCOS, MSIN, mb0, kb + j - mk0, MD[j])",
           f"{J}if j + 1 < nb or not last:", f"{J}    bad = False"]
     for b in spec.stateful:
         L += ["    " + s for s in gather(b)]

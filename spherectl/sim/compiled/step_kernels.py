@@ -2,16 +2,16 @@
 
 The generated step (:mod:`.codegen`) calls these instead of spelling the loops out: its own text is then
 only what its structure decides (the blocks' calls and their wiring), which is what numba types and lowers
-anew for each loop structure. The arithmetic is unchanged (copies, checks and records, in the same order).
+anew for each loop structure. The arithmetic is unchanged (copies, checks and records, in the same
+order). The streaming-metric sample stays spelled out in the step: a call that takes its eight arrays
+costs a reference-count pair per array and step (measured: ~95 ns per row-step, 0.7x of the step).
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
 
-from ..metrics_kernels import gather as _mgather, sample as _msample
-
-__all__ = ["empty1", "zeros1", "empty2", "zeros2", "zeros3", "load_row", "store_row", "copy", "nonfinite", "record", "record_state", "metrics_at", "fail_fill"]
+__all__ = ["empty1", "zeros1", "empty2", "zeros2", "zeros3", "load_row", "store_row", "copy", "nonfinite", "record", "record_state", "fail_fill"]
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -91,18 +91,6 @@ def record_state(Xrec, r, j, xr):
     """``Xrec[r, j] = xr``."""
     for i in range(xr.shape[0]):
         Xrec[r, j, i] = xr[i]
-
-
-@_jit
-def metrics_at(MSr, me, mtau, Y, mcols, MC, mt, k, morigin, mhf, MDj, mtile, MXr, MCOS, MSIN, mb0, mk0):
-    """One sample of the streaming metrics of a row (:func:`spherectl.sim.metrics_kernels.sample`), and its
-    high-frequency DFT terms when the tables are read per row (no shared tile)."""
-    for q in range(MC):
-        me[q] = Y[mcols[q]]
-        mtau[q] = Y[mcols[MC + q]]
-    _msample(MSr, me, mtau, MC, mt, k, morigin, mhf, MDj)
-    if mhf and mtile == 0:
-        _mgather(MXr, MCOS, MSIN, mb0, k - mk0, MDj)
 
 
 @_jit

@@ -4,7 +4,7 @@ The generated step (:mod:`.codegen`) calls these instead of spelling the loops o
 only what its structure decides (the blocks' calls and their wiring), which is what numba types and lowers
 anew for each loop structure. The arithmetic is unchanged (copies, checks and records, in the same
 order). The streaming-metric sample stays spelled out in the step: a call that takes its eight arrays
-costs a reference-count pair per array and step (measured: ~95 ns per row-step, 0.7x of the step).
+costs a reference-count pair per array and step (measured: +95 ns per row-step, +70 % on smc-bl).
 """
 from __future__ import annotations
 

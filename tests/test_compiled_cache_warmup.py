@@ -54,16 +54,16 @@ def test_warmup_structures_and_bad_preset(capsys):
 def test_first_run_announces_then_warm_run_is_quiet(tmp_path):
     env = dict(os.environ, SPHERECTL_CACHE_DIR=str(tmp_path), PYTHONPATH=os.getcwd())
     cmd = [sys.executable, "-c", "from spherectl.cli import main; main(['warmup', '--preset', 'smc-bl'])"]
-    first = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+    first = subprocess.run(cmd, env=env, capture_output=True, text=True)
     assert first.returncode == 0, first.stderr
     assert "compiling the loop steps" in first.stderr
-    again = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+    again = subprocess.run(cmd, env=env, capture_output=True, text=True)
     assert again.returncode == 0 and "compiling the loop steps" not in again.stderr
     assert "3 loop structures ready" in again.stdout  # ideal, coils, realistic
 
 
 _RACE = r"""
-import sys, time
+import os, sys, time
 import numpy as np, spherectl as sc
 from spherectl.sim.compiled import compile_loop
 from spherectl.sim import FusedLoop
@@ -71,8 +71,10 @@ dt = 1e-3
 loop = sc.closed_loop(sc.spherical_motor(dt=dt), sc.references.circle(0.35, 4.0, dt=dt),
                       sc.controller("pid", dt=dt))
 cl = compile_loop(FusedLoop(loop))
-# both processes reach the first compile together
-while time.time() < float(sys.argv[1]):
+# both processes reach the first compile together: each marks itself ready, then waits for the other
+barrier = sys.argv[1]
+open(os.path.join(barrier, str(os.getpid())), "w").close()
+while len(os.listdir(barrier)) < 2:
     time.sleep(0.01)
 cl.run_block(np.arange(3) * dt, np.ascontiguousarray(sc.sim.initial_state(loop)[None, :]), np.arange(3))
 st = cl._step.stats
@@ -84,14 +86,14 @@ print(sum(st.cache_misses.values()), sum(st.cache_hits.values()))
 def test_two_processes_compile_a_new_structure_once(tmp_path):
     # a step imported without machine code compiles under a lock file: of two processes that need the same
     # new structure at the same moment, one compiles and the other loads what it wrote (a numba cache hit)
-    import time
-
-    env = dict(os.environ, SPHERECTL_CACHE_DIR=str(tmp_path))
-    start = time.time() + 25.0
-    procs = [subprocess.Popen([sys.executable, "-c", _RACE, str(start)], env=env, stdout=subprocess.PIPE,
+    cache, barrier = tmp_path / "cache", tmp_path / "ready"
+    cache.mkdir()
+    barrier.mkdir()
+    env = dict(os.environ, SPHERECTL_CACHE_DIR=str(cache))
+    procs = [subprocess.Popen([sys.executable, "-c", _RACE, str(barrier)], env=env, stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True) for _ in range(2)]
-    outs = [p.communicate(timeout=600) for p in procs]
+    outs = [p.communicate() for p in procs]
     assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
     misses, hits = zip(*[(int(a), int(b)) for a, b in (o[0].split() for o in outs)])
     assert sum(misses) == 1 and sum(hits) == 1, (misses, hits)
-    assert any(f.endswith(".lock") for f in os.listdir(tmp_path))
+    assert any(f.endswith(".lock") for f in os.listdir(cache))

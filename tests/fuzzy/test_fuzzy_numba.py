@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import spherectl.fuzzy as F
+from _systems import odd_variables
 
 pytest.importorskip("numba")
 
@@ -43,12 +44,7 @@ def test_numba_equals_numpy(kw):
 
 
 def test_numba_general_rules_not_or_weights_shoulders_jumps():
-    x = F.LinguisticVariable("x", (0, 10), {"lo": F.Triangle(0, 0, 5), "mid": F.Trapezoid(2, 4, 6, 8),
-                                            "drop": F.PiecewiseLinear([3, 3, 6], [0.2, 0.9, 0.0]),
-                                            "hi": F.RightShoulder(5, 10)})
-    y = F.LinguisticVariable("y", (-1, 1), F.evenly_spaced_triangles((-1, 1), ["n", "z", "p"]))
-    z = F.LinguisticVariable("z", (0, 20), {"a": F.Trapezoid(0, 0, 4, 8), "b": F.Triangle(5, 10, 15),
-                                            "c": F.PiecewiseLinear([10, 12, 16, 20], [0, 0.6, 0.6, 1.0])})
+    x, y, z = odd_variables()
     rules = ["if x is lo or y is n then z is a", "if x is drop then z is b", "if x is not mid and y is z then z is b with 0.7",
              "if x is hi then z is c", "if y is p and x is mid then z is c with 0.4"]
     rng = np.random.default_rng(8)

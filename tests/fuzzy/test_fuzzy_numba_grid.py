@@ -8,22 +8,13 @@ import spherectl.fuzzy as F
 
 pytest.importorskip("numba")
 
+from _systems import odd_variables  # noqa: E402
 from spherectl.fuzzy import _numba as N  # noqa: E402
-
-
-def _weird_vars():
-    x = F.LinguisticVariable("x", (0, 10), {"lo": F.Triangle(0, 0, 5), "mid": F.Trapezoid(2, 4, 6, 8),
-                                            "drop": F.PiecewiseLinear([3, 3, 6], [0.2, 0.9, 0.0]),
-                                            "hi": F.RightShoulder(5, 10)})
-    y = F.LinguisticVariable("y", (-1, 1), F.evenly_spaced_triangles((-1, 1), ["n", "z", "p"]))
-    z = F.LinguisticVariable("z", (0, 20), {"a": F.Trapezoid(0, 0, 4, 8), "b": F.Triangle(5, 10, 15),
-                                            "c": F.PiecewiseLinear([10, 12, 16, 20], [0, 0.6, 0.6, 1.0])})
-    return x, y, z
 
 
 def _weird_grid(**kw):
     """Shoulders, a vertical edge, plateaus, weights and empty cells, rules in no particular order."""
-    x, y, z = _weird_vars()
+    x, y, z = odd_variables()
     rules = ["if y is p and x is mid then z is c with 0.4", "if x is lo and y is n then z is a",
              "if x is drop and y is z then z is b with 0.7", "if x is hi and y is p then z is c",
              "if x is hi and y is n then z is b", "if x is mid and y is z then z is a with 0.25",
@@ -41,7 +32,7 @@ def _uneven(**kw):
 
 
 def _complement():
-    x, y, z = _weird_vars()  # a complemented consequent is one more output set
+    x, y, z = odd_variables()  # a complemented consequent is one more output set
     rules = ["if x is lo and y is n then z is not a", "if x is mid and y is z then z is c",
              "if x is hi and y is p then z is not b with 0.5"]
     return F.MamdaniFIS([x, y], z, rules, backend="numba")
@@ -138,7 +129,7 @@ def _paper(**kw):
     ["if x is lo and y is n then z is a", "if x is lo and y is n then z is b"],  # two rules on a cell
 ])
 def test_general_path_for_other_rule_bases(rules):
-    x, y, z = _weird_vars()
+    x, y, z = odd_variables()
     fis = F.MamdaniFIS([x, y], z, rules, backend="numba")
     kern = N.NumbaKernel(fis)
     assert not kern.fast and kern.tables[4].size == N._P_FAST
@@ -147,7 +138,7 @@ def test_general_path_for_other_rule_bases(rules):
 
 
 def test_general_path_for_three_inputs():
-    x, y, z = _weird_vars()
+    x, y, z = odd_variables()
     w = F.LinguisticVariable("w", (0, 1), F.evenly_spaced_triangles((0, 1), ["s", "l"]))
     fis = F.MamdaniFIS([x, y, w], z, ["if x is lo and y is n and w is s then z is a",
                                       "if x is hi and y is p and w is l then z is c"], backend="numba")

@@ -6,9 +6,9 @@ the FIS input ranges as the FIS does. Two FIS kinds have a compiled path:
 * an exact piecewise-linear :class:`~spherectl.fuzzy.MamdaniFIS`: the fuzzy
   package's own numba point kernel (:mod:`spherectl.fuzzy._numba`) is called on
   the packed tables of :class:`~spherectl.fuzzy._numba.NumbaKernel` with
-  per-row work buffers (no allocation per call); its grid fast path
-  (``grid_point``, bit-identical to the general path) when the tables carry it,
-  then through the variant of :mod:`._twin_fuzzy_grid` that passes fewer arrays;
+  per-row work buffers (no allocation per call); when the tables carry the grid
+  fast path (``grid_point``, bit-identical to the general path), the variant of
+  :mod:`._twin_fuzzy_grid` that calls it on fewer arrays;
 * a two-input :class:`~spherectl.fuzzy.LookupFIS`: bilinear interpolation with
   the same index arithmetic as ``LookupFIS._interp``.
 
@@ -29,24 +29,16 @@ from spherectl.sim.compiled.registry import NotCompilable, Param, Twin
 __all__ = ["fuzzy_mamdani_output", "fuzzy_lookup_output", "lookup2"]
 
 _point = fuzzy_numba._point_general
-_grid_point = fuzzy_numba.grid_point
-_P_FAST = fuzzy_numba._P_FAST
 
 
 @numba.njit(cache=True)
 def fuzzy_mamdani_output(t, x, u, y, k_e, k_d, k_u, lo, hi, IN, OUT, RUL, ST, P, X,
                          mu, levs, lev, sett, cand, b0, b1, b2, b3, b4):
-    # the grid fast path (paper-like systems, see spherectl.fuzzy._numba) takes 2 arrays, not 16
-    fast = P.shape[0] > _P_FAST and P[_P_FAST] != 0
+    # the general path; tables that carry the grid fast path get _twin_fuzzy_grid's variant (_functions)
     for j in range(3):
-        v0 = min(max(k_e[j] * u[j], lo[0]), hi[0])
-        v1 = min(max(k_d[j] * u[3 + j], lo[1]), hi[1])
-        if fast:
-            y[j] = k_u[j] * _grid_point(v0, v1, P, cand)
-        else:
-            X[0, 0] = v0
-            X[0, 1] = v1
-            y[j] = k_u[j] * _point(X, 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, b0, b1, b2, b3, b4)
+        X[0, 0] = min(max(k_e[j] * u[j], lo[0]), hi[0])
+        X[0, 1] = min(max(k_d[j] * u[3 + j], lo[1]), hi[1])
+        y[j] = k_u[j] * _point(X, 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, b0, b1, b2, b3, b4)
 
 
 @numba.njit(cache=True, inline="always")
@@ -132,8 +124,7 @@ def _functions(k):
     kind = _kind(k.fis)[0]
     if kind == "lookup":
         return fuzzy_lookup_output, None
-    P = _mamdani_tables(k.fis)[4]
-    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:  # the same function on fewer arrays (_twin_fuzzy_grid)
+    if fuzzy_numba.has_grid(_mamdani_tables(k.fis)[4]):  # the same function on fewer arrays (_twin_fuzzy_grid)
         from . import _twin_fuzzy_grid
 
         return _twin_fuzzy_grid.fuzzy_mamdani_output, None

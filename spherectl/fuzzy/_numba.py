@@ -121,8 +121,14 @@ def _eval_sets(ym, lev, sett, na, OUT, Kout, imp, agg, ptr):
 
 
 @_njit
+def has_grid(P):
+    """Whether the packed tables ``P`` carry the grid fast path (:func:`grid_point`)."""
+    return P.shape[0] > _P_FAST and P[_P_FAST] != 0
+
+
+@_njit
 def _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl):
-    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+    if has_grid(P):
         return grid_point(X[n, 0], X[n, 1], P, cand)
     return _point_general(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, pt0, ph, pym, pm, psl)
 
@@ -602,24 +608,24 @@ def _bufs(P):
 @_njit
 def batch(X, IN, OUT, RUL, ST, P, out):
     mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
-    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+    if has_grid(P):
         for n in range(X.shape[0]):
             out[n] = grid_point(X[n, 0], X[n, 1], P, cand)
         return out
     for n in range(X.shape[0]):
-        out[n] = _point(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+        out[n] = _point_general(X, n, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
     return out
 
 
 @_njit
 def scalar2(x0, x1, IN, OUT, RUL, ST, P):
     mu, levs, lev, sett, cand, a, b, c, d, e = _bufs(P)
-    if P.shape[0] > _P_FAST and P[_P_FAST] != 0:
+    if has_grid(P):
         return grid_point(x0, x1, P, cand)
     x = np.empty((1, 2))
     x[0, 0] = x0
     x[0, 1] = x1
-    return _point(x, 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
+    return _point_general(x, 0, IN, OUT, RUL, ST, P, mu, levs, lev, sett, cand, a, b, c, d, e)
 
 
 @_njit

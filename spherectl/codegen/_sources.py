@@ -12,6 +12,8 @@ from __future__ import annotations
 import os
 import re
 
+from ..fuzzy._numba import _P_CMAX
+
 _PKG = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 _DYN = "motor/_dynamics.c"
@@ -38,16 +40,7 @@ _add("spherectl.signals._twin", ["signals/_sources.c"], "reference_output", "cir
 #: array arguments of which a C function reads only the leading entries: ``{(C function, argument): n}``.
 #: The exported tables keep only those (the exact FIS's ``P`` carries the numba grid fast path's tables
 #: after its ``_P_CMAX + 1`` general entries; the C kernel reads the general ones).
-C_LEADING: dict[tuple[str, str], int] = {}
-
-
-def _leading():
-    from ..fuzzy._numba import _P_CMAX
-
-    C_LEADING[("sc_fuzzy_mamdani_output", "P")] = _P_CMAX + 1
-
-
-_leading()
+C_LEADING: dict[tuple[str, str], int] = {("sc_fuzzy_mamdani_output", "P"): _P_CMAX + 1}
 
 _TEXT: dict[str, str] = {}
 

@@ -67,6 +67,7 @@ def warmup(presets=None, *, clear=False, report=print):
 
     from ..batch import run_batch
     from ...experiments.scenario import build_loop
+    from ...hardware import realistic
     from .codegen import cache_dir
 
     if clear:
@@ -74,8 +75,6 @@ def warmup(presets=None, *, clear=False, report=print):
         shutil.rmtree(d, ignore_errors=True)
         os.makedirs(d, exist_ok=True)
     times = {}
-    from ...hardware import realistic
-
     for label, s, hw in warmup_structures(presets):
         t0 = time.perf_counter()
         loop = build_loop(s, hardware=realistic(s.dt) if hw == "realistic" else None)
